@@ -1,0 +1,5 @@
+import sys
+
+from palace.cli import main
+
+sys.exit(main())

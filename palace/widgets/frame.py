@@ -1,0 +1,119 @@
+"""`FrameView`: draws a pixel array with half-block cells through Textual's Line API.
+
+The picture is rescaled (nearest) to fit the widget, keeping its shape, and centred. `update()`
+compares the new frame with the last one cell row by cell row and repaints only the rows that
+changed, so a game frame where only the paddles and the ball moved costs a few rows.
+
+Call `update()` on the app's thread (from a worker, use `app.call_from_thread(view.update, px)`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from rich.segment import Segment
+from textual.geometry import Region, Size
+from textual.strip import Strip
+from textual.widget import Widget
+
+from palace import halfblock
+
+
+class FrameView(Widget):
+    """A picture (H, W) gray or (H, W, 3) RGB uint8, drawn as half-block cells."""
+
+    DEFAULT_CSS = """
+    FrameView {
+        width: 1fr;
+        height: 1fr;
+        min-height: 2;
+    }
+    """
+
+    def __init__(
+        self,
+        pixels: np.ndarray | None = None,
+        *,
+        pixel_aspect: float = 1.0,
+        name: str | None = None,
+        id: str | None = None,
+        classes: str | None = None,
+    ) -> None:
+        super().__init__(name=name, id=id, classes=classes)
+        self.pixel_aspect = pixel_aspect
+        self._pixels: np.ndarray | None = None
+        self._pairs: np.ndarray | None = None  # packed colour pairs as last drawn
+        self._rows: list[Strip] = []  # one strip per cell row of the picture
+        self._layout: tuple[int, int, int, int] = (0, 0, 0, 0)  # cols, rows, left, top
+        self.frames_drawn = 0
+        self.rows_repainted = 0  # cell rows repainted by the last update (for tests and bench)
+        if pixels is not None:
+            halfblock.as_rgb(pixels)  # fail at construction, not at paint time
+            self._pixels = pixels
+
+    @property
+    def image_cells(self) -> tuple[int, int]:
+        """(cols, rows) the picture occupies at the current size."""
+        return self._layout[0], self._layout[1]
+
+    def update(self, pixels: np.ndarray) -> None:
+        """Show a new frame; only cell rows that differ from the last frame are repainted."""
+        halfblock.as_rgb(pixels)
+        self._pixels = pixels
+        self._redraw(full=False)
+
+    def on_resize(self) -> None:
+        self._redraw(full=True)
+
+    def on_mount(self) -> None:
+        self._redraw(full=True)
+
+    def _redraw(self, full: bool) -> None:
+        size: Size = self.size
+        if self._pixels is None or size.width <= 0 or size.height <= 0:
+            self._pairs, self._rows = None, []
+            self._layout = (0, 0, 0, 0)
+            self.refresh()
+            return
+        height, width = self._pixels.shape[:2]
+        cols, rows = halfblock.fit_cells(height, width, size.width, size.height, self.pixel_aspect)
+        layout = (cols, rows, (size.width - cols) // 2, (size.height - rows) // 2)
+        scaled = halfblock.scale_nearest(self._pixels, 2 * rows, cols)
+        pairs = halfblock.pack_pairs(scaled)
+        if full or layout != self._layout or self._pairs is None or self._pairs.shape != pairs.shape:
+            changed = np.arange(rows)
+            full = True
+        else:
+            changed = np.flatnonzero(np.any(pairs != self._pairs, axis=1))
+        self._layout = layout
+        if full:
+            self._rows = [Strip.blank(0)] * rows
+        if len(changed):
+            new_rows = halfblock.pairs_to_rows(pairs[changed])
+            for row, segments in zip(changed.tolist(), new_rows, strict=True):
+                self._rows[row] = Strip(segments, cols)
+        self._pairs = pairs
+        self.frames_drawn += 1
+        self.rows_repainted = len(changed)
+        if full:
+            self.refresh()
+        else:
+            left, top = layout[2], layout[3]
+            for row in changed.tolist():
+                self.refresh(Region(left, top + row, cols, 1))
+
+    def render_line(self, y: int) -> Strip:
+        width = self.size.width
+        cols, rows, left, top = self._layout
+        blank_style = self.rich_style
+        row = y - top
+        if not 0 <= row < rows or row >= len(self._rows):
+            return Strip.blank(width, blank_style)
+        picture = self._rows[row]
+        right = width - left - cols
+        segments: list[Segment] = []
+        if left > 0:
+            segments.append(Segment(" " * left, blank_style))
+        segments.extend(picture)
+        if right > 0:
+            segments.append(Segment(" " * right, blank_style))
+        return Strip(segments, width)

@@ -1,0 +1,84 @@
+"""FrameView: fits and centres the picture, repaints only the cell rows that changed."""
+
+from __future__ import annotations
+
+import numpy as np
+from textual.app import App, ComposeResult
+
+from palace.widgets.frame import FrameView
+
+
+class FrameApp(App):
+    def __init__(self, pixels: np.ndarray, **kwargs) -> None:
+        super().__init__()
+        self.pixels = pixels
+        self.kwargs = kwargs
+
+    def compose(self) -> ComposeResult:
+        yield FrameView(self.pixels, id="frame", **self.kwargs)
+
+
+def _line_colours(view: FrameView, y: int) -> list[tuple]:
+    strip = view.render_line(y)
+    return [
+        (seg.text, seg.style.color and tuple(seg.style.color.get_truecolor()))
+        for seg in strip
+        if seg.text.strip()
+    ]
+
+
+async def test_picture_is_scaled_to_fit_and_centred():
+    pixels = np.zeros((84, 84), dtype=np.uint8)
+    pixels[:42] = 255  # upper half white
+    app = FrameApp(pixels)
+    async with app.run_test(size=(80, 24)) as pilot:
+        view = app.query_one(FrameView)
+        await pilot.pause()
+        cols, rows = view.image_cells
+        assert (cols, rows) == (48, 24)  # 84×84 dots fit 24 rows (48 dots) tall, square
+        assert view.render_line(0).cell_length == 80
+        text = view.render_line(0).text
+        assert text.index("▀") == (80 - 48) // 2 and text.count("▀") == 48
+        assert _line_colours(view, 0)[0][1] == (255, 255, 255)
+        assert _line_colours(view, 23)[0][1] == (0, 0, 0)
+
+
+async def test_update_repaints_only_changed_rows():
+    pixels = np.zeros((64, 64, 3), dtype=np.uint8)
+    app = FrameApp(pixels)
+    async with app.run_test(size=(64, 32)) as pilot:
+        view = app.query_one(FrameView)
+        await pilot.pause()
+        assert view.image_cells == (64, 32)
+        moved = pixels.copy()
+        moved[10:12, 5:9] = (236, 236, 236)  # a ball in pixel rows 10-11 → cell row 5
+        view.update(moved)
+        assert view.rows_repainted == 1
+        assert any(c == (236, 236, 236) for _, c in _line_colours(view, 5))
+        view.update(moved)
+        assert view.rows_repainted == 0
+
+
+async def test_resize_redraws_at_the_new_size():
+    pixels = np.full((210, 160, 3), 90, dtype=np.uint8)
+    app = FrameApp(pixels, pixel_aspect=1.0)
+    async with app.run_test(size=(120, 40)) as pilot:
+        view = app.query_one(FrameView)
+        await pilot.pause()
+        assert view.image_cells == (61, 40)
+        await pilot.resize_terminal(80, 24)
+        await pilot.pause()
+        assert view.image_cells == (37, 24)
+        assert view.render_line(23).cell_length == 80
+
+
+async def test_empty_view_draws_blank_lines():
+    app = FrameApp(None)
+    async with app.run_test(size=(40, 10)) as pilot:
+        view = app.query_one(FrameView)
+        await pilot.pause()
+        assert view.image_cells == (0, 0)
+        assert view.render_line(3).text == " " * 40
+        view.update(np.zeros((4, 4), dtype=np.uint8))
+        await pilot.pause()
+        assert view.image_cells == (20, 10)

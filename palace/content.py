@@ -1,0 +1,574 @@
+"""The one place that loads `content/`: rooms, cards and prompts as frozen dataclasses.
+
+    palace = load_palace()            # cached; placeholders such as {seed.gamma} already filled
+    card = palace.card("stone.bellman-tree")
+    source = live_source(card.code[0])  # the real source of dqn code (imports dqn: call it lazily)
+
+Loading reads TOML with `tomllib` and fills `{preset.field}` placeholders from `dqn.config`
+(which imports no torch), so opening the app stays fast. Structural problems (bad TOML, a
+missing required field, a wrong type, a duplicate id) raise `ContentError` as `file:line: message`;
+everything else (unknown keys, references, cloze drift, minimums) is left to `palace check`,
+which reuses `parse_palace` to collect every issue.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import inspect
+import os
+import re
+import textwrap
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from palace.errors import PalaceError
+
+PROMPT_KINDS = ("recall", "choice", "order", "cloze", "predict", "peg")
+
+# `{preset.field}` or `{preset.field:format-spec}`; any other braces are literal text.
+PLACEHOLDER = re.compile(r"\{([A-Za-z_]\w*)\.([A-Za-z_]\w*)(?::([^{}]*))?\}")
+
+
+class ContentError(PalaceError):
+    """A content file that cannot be used; str() is `file:line: message`."""
+
+    def __init__(self, path: str, line: int, message: str) -> None:
+        self.path, self.line, self.message = path, line, message
+        super().__init__(f"{path}:{line}: {message}")
+
+
+@dataclass(frozen=True)
+class Issue:
+    """One problem found in the content, at a file and line."""
+
+    path: str
+    line: int
+    message: str
+    fatal: bool = False  # the loader cannot build the palace with it
+
+    def __str__(self) -> str:
+        return f"{self.path}:{self.line}: {self.message}"
+
+
+@dataclass(frozen=True)
+class Prompt:
+    id: str
+    card_id: str
+    room_id: str
+    kind: str
+    question: str
+    answers: tuple[str, ...] = ()
+    options: tuple[str, ...] = ()
+    answer: str = ""
+    items: tuple[str, ...] = ()
+    code: str = ""
+    fragment: str = ""
+    compute: str = ""
+    number: str = ""
+    direction: str = ""
+    explain: str = ""
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class Card:
+    id: str
+    room_id: str
+    object: str
+    concept: str
+    story: str
+    meaning: str
+    why: str
+    formula: str = ""
+    paper_check: str = ""
+    code: tuple[str, ...] = ()
+    demo: str = ""
+    pegs: tuple[str, ...] = ()
+    prompts: tuple[Prompt, ...] = ()
+    source_file: str = ""
+    line: int = 0
+
+    def text(self, name: str) -> str:
+        """A text field by name (already filled): story, meaning, why, formula, paper_check…"""
+        return str(getattr(self, name))
+
+
+@dataclass(frozen=True)
+class Room:
+    id: str
+    name: str
+    number: int
+    topic: str
+    intro: str
+    cards: tuple[Card, ...] = ()
+    source_file: str = ""
+
+
+@dataclass(frozen=True)
+class Palace:
+    title: str
+    rooms: tuple[Room, ...]
+    root: str = ""
+    _cards: dict[str, Card] = field(default_factory=dict, repr=False, compare=False)
+    _prompts: dict[str, Prompt] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for room in self.rooms:
+            for card in room.cards:
+                self._cards[card.id] = card
+                for prompt in card.prompts:
+                    self._prompts[prompt.id] = prompt
+
+    def room(self, room_id: str | int) -> Room:
+        """A room by id ("stone") or route number (4 or "4"); KeyError if there is none."""
+        for room in self.rooms:
+            if room.id == room_id or str(room.number) == str(room_id):
+                return room
+        raise KeyError(room_id)
+
+    def card(self, card_id: str) -> Card:
+        return self._cards[card_id]
+
+    def prompt(self, prompt_id: str) -> Prompt:
+        return self._prompts[prompt_id]
+
+    def cards(self) -> list[Card]:
+        """Every card, in route order."""
+        return [card for room in self.rooms for card in room.cards]
+
+    def prompts(self) -> list[Prompt]:
+        """Every prompt, in route order (room by room, card by card)."""
+        return [p for room in self.rooms for card in room.cards for p in card.prompts]
+
+
+# ---------------------------------------------------------------- where content lives
+
+
+def content_root() -> Path:
+    """content/ of a checkout (or editable install), else the `palace._content` of a wheel."""
+    import palace
+
+    checkout = Path(palace.__file__).resolve().parent.parent / "content"
+    if (checkout / "palace.toml").is_file():
+        return checkout
+    from importlib import resources
+
+    try:
+        installed = resources.files("palace._content")
+    except ModuleNotFoundError:
+        installed = None
+    if installed is not None and installed.joinpath("palace.toml").is_file():
+        return Path(str(installed))
+    raise PalaceError(f"no content found: neither {checkout} nor an installed palace._content")
+
+
+def display_path(path: Path) -> str:
+    """A path as errors show it: relative to the working directory when it lies below it."""
+    try:
+        rel = os.path.relpath(path)
+    except ValueError:  # another drive on Windows
+        return str(path)
+    return str(path) if rel.startswith("..") else rel
+
+
+# ---------------------------------------------------------------- placeholders
+
+
+@functools.cache
+def preset_values() -> dict[str, dict[str, Any]]:
+    """{preset: {field: value}} from dqn.config; empty when dqn.config is not importable."""
+    try:
+        config = importlib.import_module("dqn.config")
+    except ImportError:
+        return {}
+    import dataclasses
+
+    values: dict[str, dict[str, Any]] = {}
+    for name in config.PRESETS:
+        preset = config.get_preset(name)
+        values[name] = {f.name: getattr(preset, f.name) for f in dataclasses.fields(preset)}
+    return values
+
+
+def format_value(value: Any, spec: str = "") -> str:
+    """A config value as text: floats in their shortest exact form (0.00025, not 2.5e-04)."""
+    if spec:
+        return format(value, spec)
+    if isinstance(value, tuple):
+        return ", ".join(format_value(v) for v in value)
+    if isinstance(value, float):
+        text = repr(value)
+        if "e" in text:  # 1e-05 reads worse than 0.00001 for a learner
+            text = f"{value:.12f}".rstrip("0").rstrip(".")
+        return text
+    return str(value)
+
+
+def placeholder_problem(match: re.Match[str]) -> str | None:
+    """Why a placeholder cannot be filled, or None when it can."""
+    values = preset_values()
+    preset, name, spec = match.group(1), match.group(2), match.group(3)
+    if not values:
+        return f"placeholder {match.group(0)}: dqn.config is not importable"
+    if preset not in values:
+        return f"unknown placeholder {match.group(0)}: no preset {preset!r} (presets: {', '.join(values)})"
+    if name not in values[preset]:
+        import difflib
+
+        near = difflib.get_close_matches(name, list(values[preset]), n=1)
+        hint = f" (did you mean {{{preset}.{near[0]}}}?)" if near else ""
+        return f"unknown placeholder {match.group(0)}: {preset} has no field {name!r}{hint}"
+    if spec:
+        try:
+            format(values[preset][name], spec)
+        except (ValueError, TypeError) as exc:
+            return f"placeholder {match.group(0)}: bad format spec ({exc})"
+    return None
+
+
+def fill_placeholders(text: str) -> str:
+    """Replace each known `{preset.field}` with its value; unknown ones are left as written."""
+    if "{" not in text:
+        return text
+
+    def replace(match: re.Match[str]) -> str:
+        if placeholder_problem(match) is not None:
+            return match.group(0)
+        return format_value(preset_values()[match.group(1)][match.group(2)], match.group(3) or "")
+
+    return PLACEHOLDER.sub(replace, text)
+
+
+# ---------------------------------------------------------------- live code
+
+
+def resolve_ref(ref: str) -> Any:
+    """The object behind "module:qualname" (e.g. "dqn.agent:AgentDQN._train_q_online")."""
+    module_name, sep, qualname = ref.partition(":")
+    if not sep or not module_name or not qualname:
+        raise PalaceError(f"code reference {ref!r} is not of the form 'module:qualname'")
+    try:
+        obj: Any = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        raise PalaceError(f"code reference {ref!r}: no module {exc.name!r}") from None
+    for part in qualname.split("."):
+        owner = obj
+        # Look in the class __dict__ first so properties and staticmethods keep their source.
+        raw = vars(owner).get(part) if isinstance(owner, type) else None
+        if raw is None:
+            if not hasattr(owner, part):
+                raise PalaceError(f"code reference {ref!r}: {getattr(owner, '__name__', owner)!s} "
+                                  f"has no attribute {part!r}")
+            raw = getattr(owner, part)
+        obj = raw
+    if isinstance(obj, property):
+        obj = obj.fget
+    if isinstance(obj, staticmethod | classmethod):
+        obj = obj.__func__
+    return obj
+
+
+def live_source(ref: str) -> str:
+    """The real, dedented source of a code reference (a function, class, method or constant)."""
+    obj = resolve_ref(ref)
+    try:
+        return textwrap.dedent(inspect.getsource(obj))
+    except (TypeError, OSError):
+        pass
+    # A module-level or class-level constant: find its assignment statement.
+    module_name, _, qualname = ref.partition(":")
+    source = _assignment_source(module_name, qualname)
+    if source is None:
+        raise PalaceError(f"code reference {ref!r}: no source found for this object")
+    return source
+
+
+def _assignment_source(module_name: str, qualname: str) -> str | None:
+    import ast
+
+    module = importlib.import_module(module_name)
+    try:
+        text = inspect.getsource(module)
+    except (TypeError, OSError):
+        return None
+    *owners, name = qualname.split(".")
+    body = ast.parse(text).body
+    for owner in owners:  # walk into the class that holds the constant
+        node = next((n for n in body if isinstance(n, ast.ClassDef) and n.name == owner), None)
+        if node is None:
+            return None
+        body = node.body
+    for node in body:
+        targets: list[ast.expr] = []
+        if isinstance(node, ast.Assign):
+            targets = node.targets
+        elif isinstance(node, ast.AnnAssign):
+            targets = [node.target]
+        if any(isinstance(t, ast.Name) and t.id == name for t in targets):
+            segment = ast.get_source_segment(text, node)
+            return textwrap.dedent(segment) + "\n" if segment else None
+    return None
+
+
+def compute_prediction(prompt: Prompt) -> Any:
+    """Run a `predict` prompt's function (no arguments) and return the value to predict."""
+    if not prompt.compute:
+        raise PalaceError(f"prompt {prompt.id}: no compute reference")
+    func = resolve_ref(prompt.compute)
+    if not callable(func):
+        raise PalaceError(f"prompt {prompt.id}: {prompt.compute} is not callable")
+    return func()
+
+
+# ---------------------------------------------------------------- loading
+
+
+def load_palace(root: str | os.PathLike[str] | None = None) -> Palace:
+    """The palace from content/ (or `root`), placeholders filled; cached per folder."""
+    path = Path(root) if root is not None else content_root()
+    return _load_cached(str(path.resolve()))
+
+
+def clear_cache() -> None:
+    """Forget loaded palaces (after content files changed)."""
+    _load_cached.cache_clear()
+
+
+@functools.cache
+def _load_cached(root: str) -> Palace:
+    issues: list[Issue] = []
+    palace = parse_palace(Path(root), issues)
+    fatal = [i for i in issues if i.fatal]
+    if fatal or palace is None:
+        first = fatal[0] if fatal else issues[0]
+        more = f" (and {len(fatal) - 1} more; run `palace check`)" if len(fatal) > 1 else ""
+        raise ContentError(first.path, first.line, first.message + more)
+    return palace
+
+
+class TomlLines:
+    """A light line scan of a room file, to point errors at the line of the offending key.
+
+    Cards are `[[cards]]` tables and prompts `[[cards.prompts]]` tables (the format of
+    docs/CONTENT.md), so the n-th card is the n-th `[[cards]]` header, and a key of it is the
+    first `key =` line between its header and its first prompt.
+    """
+
+    _HEADER = re.compile(r"^\s*\[\[?\s*([\w.\-\"']+)\s*\]\]?")
+
+    def __init__(self, text: str) -> None:
+        self.lines = text.splitlines()
+        self.headers = [(n, m.group(1)) for n, line in enumerate(self.lines, 1)
+                        if (m := self._HEADER.match(line))]
+
+    def _key_in(self, start: int, end: int, key: str | None) -> int:
+        if key is not None:
+            pattern = re.compile(rf"^\s*[\"']?{re.escape(key)}[\"']?\s*=")
+            for n in range(start, min(end, len(self.lines) + 1)):
+                if pattern.match(self.lines[n - 1]):
+                    return n
+        return start
+
+    def _next_header(self, after: int, names: tuple[str, ...] | None = None) -> int:
+        for n, name in self.headers:
+            if n > after and (names is None or name in names):
+                return n
+        return len(self.lines) + 1
+
+    def top(self, key: str | None = None) -> int:
+        """The line of a top-level key (before the first table), or 1."""
+        return self._key_in(1, self._next_header(0), key)
+
+    def card(self, index: int, key: str | None = None) -> int:
+        starts = [n for n, name in self.headers if name == "cards"]
+        if index >= len(starts):
+            return self.top(key)
+        start = starts[index]
+        return self._key_in(start, self._next_header(start), key)
+
+    def prompt(self, card_index: int, index: int, key: str | None = None) -> int:
+        starts = [n for n, name in self.headers if name == "cards"]
+        if card_index >= len(starts):
+            return self.top()
+        card_start = starts[card_index]
+        card_end = self._next_header(card_start, ("cards",))
+        prompt_starts = [n for n, name in self.headers
+                         if name == "cards.prompts" and card_start < n < card_end]
+        if index >= len(prompt_starts):
+            return card_start
+        start = prompt_starts[index]
+        return self._key_in(start, self._next_header(start), key)
+
+
+def read_toml(path: Path, issues: list[Issue]) -> tuple[dict[str, Any] | None, TomlLines | None]:
+    """A TOML file and its line index; a syntax error becomes a fatal issue at its line."""
+    shown = display_path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        issues.append(Issue(shown, 1, "file not found", fatal=True))
+        return None, None
+    except (OSError, UnicodeDecodeError) as exc:
+        issues.append(Issue(shown, 1, f"cannot read: {exc}", fatal=True))
+        return None, None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        message = str(exc)
+        m = re.search(r"\(at line (\d+), column \d+\)", message)
+        line = int(m.group(1)) if m else 1
+        message = re.sub(r"\s*\(at line \d+, column \d+\)", "", message) if m else message
+        issues.append(Issue(shown, line, f"TOML syntax error: {message}", fatal=True))
+        return None, None
+    return data, TomlLines(text)
+
+
+# (field, type, required) per table; `list` means a list of strings.
+ROOM_FIELDS = {"id": (str, True), "name": (str, True), "number": (int, True),
+               "topic": (str, True), "intro": (str, True), "cards": (list, True)}
+CARD_FIELDS = {"id": (str, True), "object": (str, True), "concept": (str, True),
+               "story": (str, True), "meaning": (str, True), "why": (str, True),
+               "formula": (str, False), "paper_check": (str, False), "code": (list, False),
+               "demo": (str, False), "pegs": (list, False), "prompts": (list, False)}
+PROMPT_COMMON = {"id": (str, True), "kind": (str, True), "question": (str, True),
+                 "explain": (str, False)}
+PROMPT_FIELDS = {  # the fields each kind needs (all required)
+    "recall": {"answers": list},
+    "choice": {"options": list, "answer": str},
+    "order": {"items": list},
+    "cloze": {"code": str, "fragment": str},
+    "predict": {"compute": str},
+    "peg": {"number": str, "direction": str},
+}
+# Fields filled from dqn.config when shown (ids, references and code fragments are not).
+TEXT_FIELDS = ("name", "topic", "intro", "object", "concept", "story", "meaning", "why",
+               "formula", "paper_check", "question", "answers", "options", "items", "explain")
+
+
+def _typed(table: dict[str, Any], spec: dict[str, tuple[type, bool]], where: str,
+           at: Callable[[str | None], int], shown: str, issues: list[Issue]) -> bool:
+    """Check required fields and types of one table; False when it cannot be built."""
+    ok = True
+    for key, (kind, required) in spec.items():
+        if key not in table:
+            if required:
+                issues.append(Issue(shown, at(None), f"{where}: missing required field {key!r}", True))
+                ok = False
+            continue
+        value = table[key]
+        if kind is list and key not in ("cards", "prompts"):
+            good = isinstance(value, list) and all(isinstance(v, str) for v in value)
+            expected = "a list of strings"
+        elif kind is list:
+            good = isinstance(value, list) and all(isinstance(v, dict) for v in value)
+            expected = "an array of tables"
+        elif kind is int:
+            good = isinstance(value, int) and not isinstance(value, bool)
+            expected = "a whole number"
+        else:
+            good = isinstance(value, kind)
+            expected = "a string"
+        if not good:
+            issues.append(Issue(shown, at(key), f"{where}: {key} must be {expected}, "
+                                f"got {type(value).__name__}", True))
+            ok = False
+    return ok
+
+
+def _fill(value: Any, fill: bool) -> Any:
+    if not fill:
+        return value
+    if isinstance(value, list):
+        return tuple(fill_placeholders(v) for v in value)
+    return fill_placeholders(value) if isinstance(value, str) else value
+
+
+def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | None:
+    """One room file → Room, appending its structural problems (fatal) to `issues`."""
+    shown = display_path(path)
+    data, lines = read_toml(path, issues)
+    if data is None or lines is None:
+        return None
+    if not _typed(data, ROOM_FIELDS, "room", lines.top, shown, issues):
+        return None
+    room_id = data["id"]
+    cards = []
+    for ci, raw in enumerate(data["cards"]):
+        where = f"card {raw.get('id', f'#{ci + 1}')!s}"
+        if not _typed(raw, CARD_FIELDS, where, lambda k, ci=ci: lines.card(ci, k), shown, issues):
+            continue
+        prompts = []
+        for pi, praw in enumerate(raw.get("prompts", [])):
+            at = functools.partial(lines.prompt, ci, pi)
+            fallback = f"#{pi + 1} of {raw['id']}"
+            pwhere = f"prompt {praw.get('id', fallback)!s}"
+            if not _typed(praw, PROMPT_COMMON, pwhere, at, shown, issues):
+                continue
+            kind = praw["kind"]
+            if kind not in PROMPT_FIELDS:
+                issues.append(Issue(shown, at("kind"), f"{pwhere}: unknown kind {kind!r} "
+                                    f"(kinds: {', '.join(PROMPT_KINDS)})", True))
+                continue
+            if not _typed(praw, {k: (t, True) for k, t in PROMPT_FIELDS[kind].items()},
+                          f"{pwhere} ({kind})", at, shown, issues):
+                continue
+            known = {k: _fill(v, fill and k in TEXT_FIELDS) for k, v in praw.items()
+                     if k in Prompt.__dataclass_fields__ and k not in ("card_id", "room_id", "line")}
+            prompts.append(Prompt(card_id=raw["id"], room_id=room_id, line=at("id"), **known))
+        fields = {k: _fill(v, fill and k in TEXT_FIELDS) for k, v in raw.items()
+                  if k in CARD_FIELDS and k != "prompts"}
+        fields["code"] = tuple(raw.get("code", ()))
+        fields["pegs"] = tuple(raw.get("pegs", ()))
+        cards.append(Card(room_id=room_id, prompts=tuple(prompts), source_file=shown,
+                          line=lines.card(ci, "id"), **fields))
+    return Room(id=room_id, name=_fill(data["name"], fill), number=data["number"],
+                topic=_fill(data["topic"], fill), intro=_fill(data["intro"], fill),
+                cards=tuple(cards), source_file=shown)
+
+
+def parse_palace(root: Path, issues: list[Issue], fill: bool = True) -> Palace | None:
+    """Parse palace.toml and every room it lists, appending each structural problem to `issues`.
+
+    Returns the palace built from what could be parsed (None if palace.toml is unusable).
+    """
+    index_path = root / "palace.toml"
+    shown = display_path(index_path)
+    data, lines = read_toml(index_path, issues)
+    if data is None or lines is None:
+        return None
+    spec = {"title": (str, True), "rooms": (list, True)}
+    if not _typed(data, spec, "palace.toml", lines.top, shown, issues):
+        return None
+    rooms: list[Room] = []
+    for room_id in data["rooms"]:
+        path = root / "rooms" / f"{room_id}.toml"
+        if not path.is_file():
+            issues.append(Issue(shown, lines.top("rooms"),
+                                f"room {room_id!r} has no file {display_path(path)}", True))
+            continue
+        room = parse_room(path, issues, fill)
+        if room is None:
+            continue
+        if room.id != room_id:
+            issues.append(Issue(room.source_file, 1, f"room id {room.id!r} does not match its "
+                                f"entry {room_id!r} in palace.toml", True))
+        rooms.append(room)
+    _check_unique(rooms, issues)
+    return Palace(title=data["title"], rooms=tuple(rooms), root=str(root))
+
+
+def _check_unique(rooms: list[Room], issues: list[Issue]) -> None:
+    seen: dict[str, tuple[str, int]] = {}
+    for room in rooms:
+        for card in room.cards:
+            for item_id, line in [(card.id, card.line)] + [(p.id, p.line) for p in card.prompts]:
+                if item_id in seen:
+                    first = seen[item_id]
+                    issues.append(Issue(room.source_file, line, f"duplicate id {item_id!r} "
+                                        f"(first at {first[0]}:{first[1]})", True))
+                else:
+                    seen[item_id] = (room.source_file, line)

@@ -1,0 +1,198 @@
+"""The review database: the one place that opens SQLite.
+
+One file, `reviews.sqlite3` in the data folder. WAL journal; every rating is written in its own
+`BEGIN IMMEDIATE` transaction and committed before the caller moves on; `busy_timeout` lets two
+app instances share the file. Before anything is written, an existing file is inspected
+read-only (SQLite header, `application_id`, expected tables, `user_version`,
+`integrity_check`): a file that is corrupt, not ours, or from a newer palace is refused with
+a one-line `PalaceError` and left byte-for-byte untouched.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from palace import paths
+from palace.errors import PalaceError
+
+DB_NAME = "reviews.sqlite3"
+APPLICATION_ID = 0x44514E50  # "DQNP": marks the file as ours
+BUSY_TIMEOUT_MS = 5000
+SQLITE_HEADER = b"SQLite format 3\x00"
+
+# Schema history. Each entry upgrades from version i to i+1; never edit one that has shipped.
+_V1 = """
+CREATE TABLE prompt_state (
+    prompt_id   TEXT PRIMARY KEY,
+    state       INTEGER NOT NULL,
+    step        INTEGER,
+    stability   REAL,
+    difficulty  REAL,
+    due         TEXT NOT NULL,
+    last_review TEXT,
+    reps        INTEGER NOT NULL DEFAULT 0,
+    lapses      INTEGER NOT NULL DEFAULT 0,
+    first_review TEXT NOT NULL
+);
+CREATE TABLE reviews (
+    id          INTEGER PRIMARY KEY,
+    prompt_id   TEXT NOT NULL,
+    reviewed_at TEXT NOT NULL,
+    rating      INTEGER NOT NULL CHECK (rating BETWEEN 1 AND 4),
+    answer      TEXT NOT NULL DEFAULT '',
+    verdict     TEXT NOT NULL DEFAULT '',
+    duration_ms INTEGER,
+    prior_state TEXT
+);
+CREATE INDEX reviews_by_prompt ON reviews (prompt_id, reviewed_at);
+"""
+# v2: settings live in the database (new-prompt limit, desired retention); the stability a
+# prompt had when it was reviewed is a column so true retention is one indexed query; a review
+# is unique per (prompt, instant) so importing a backup twice cannot duplicate it.
+_V2 = """
+CREATE TABLE settings (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+ALTER TABLE reviews ADD COLUMN stability_before REAL;
+UPDATE reviews SET stability_before = json_extract(prior_state, '$.stability')
+    WHERE prior_state IS NOT NULL;
+DELETE FROM reviews WHERE id NOT IN (SELECT min(id) FROM reviews GROUP BY prompt_id, reviewed_at);
+DROP INDEX reviews_by_prompt;
+CREATE UNIQUE INDEX reviews_by_prompt ON reviews (prompt_id, reviewed_at);
+CREATE INDEX reviews_by_time ON reviews (reviewed_at);
+CREATE INDEX prompt_state_by_due ON prompt_state (due);
+"""
+MIGRATIONS: list[str] = [_V1, _V2]
+SCHEMA_VERSION = len(MIGRATIONS)
+EXPECTED_TABLES = {"prompt_state", "reviews"}
+
+
+def db_path() -> Path:
+    return paths.data_dir() / DB_NAME
+
+
+def _move_aside_hint(path: Path) -> str:
+    return f"move it aside (mv '{path}' '{path}.bad') and palace starts a fresh one"
+
+
+def inspect(path: Path) -> int:
+    """Check an existing file read-only; return its schema version (0 = empty, ours to fill).
+
+    Raises PalaceError, touching nothing, if the file is not a healthy palace database that
+    this version can read.
+    """
+    size = path.stat().st_size
+    if size == 0:
+        return 0
+    with path.open("rb") as fh:
+        header = fh.read(len(SQLITE_HEADER))
+    if header != SQLITE_HEADER:
+        raise PalaceError(f"{path}: not a SQLite database (corrupt or a foreign file); "
+                          + _move_aside_hint(path))
+    try:
+        # mode=ro never creates or rewrites the file; a WAL left by a killed process is read.
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=5)
+    except sqlite3.Error as exc:
+        raise PalaceError(f"{path}: cannot open the review database ({exc})") from None
+    try:
+        conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
+        app_id = conn.execute("PRAGMA application_id").fetchone()[0]
+        version = conn.execute("PRAGMA user_version").fetchone()[0]
+        tables = {row[0] for row in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        if app_id != APPLICATION_ID and (app_id != 0 or tables):
+            raise PalaceError(f"{path}: not a DQN Palace review database (another program's "
+                              "file); " + _move_aside_hint(path))
+        if version > SCHEMA_VERSION:
+            raise PalaceError(f"{path}: written by a newer DQN Palace (schema {version}, this one "
+                              f"reads up to {SCHEMA_VERSION}); upgrade palace, or "
+                              + _move_aside_hint(path))
+        if version > 0 and not EXPECTED_TABLES <= tables:
+            raise PalaceError(f"{path}: review database is missing tables "
+                              f"{sorted(EXPECTED_TABLES - tables)}; " + _move_aside_hint(path))
+        problems = [row[0] for row in conn.execute("PRAGMA integrity_check")]
+        if problems != ["ok"]:
+            raise PalaceError(f"{path}: review database is corrupt ({problems[0][:80]}); "
+                              + _move_aside_hint(path))
+        return version
+    except sqlite3.DatabaseError as exc:
+        raise PalaceError(f"{path}: review database is unreadable ({exc}); "
+                          + _move_aside_hint(path)) from None
+    finally:
+        conn.close()
+
+
+def migrate(conn: sqlite3.Connection) -> None:
+    """Bring an open database up to SCHEMA_VERSION, in one transaction."""
+    conn.execute("BEGIN IMMEDIATE")
+    try:
+        version = conn.execute("PRAGMA user_version").fetchone()[0]
+        for script in MIGRATIONS[version:]:
+            for statement in _statements(script):
+                conn.execute(statement)
+        conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+        conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        conn.execute("COMMIT")
+    except BaseException:
+        conn.execute("ROLLBACK")
+        raise
+
+
+def _statements(script: str) -> list[str]:
+    # executescript() would COMMIT our transaction; split instead (no ';' inside our SQL text).
+    return [s.strip() for s in script.split(";") if s.strip()]
+
+
+def connect(path: Path | None = None, *, upgrade: bool = True) -> sqlite3.Connection:
+    """Open (creating or upgrading if needed) the review database and return the connection.
+
+    The connection is in autocommit mode: write through `transaction(conn)`.
+    """
+    path = db_path() if path is None else path
+    version = inspect(path) if path.exists() else 0
+    try:
+        conn = sqlite3.connect(path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None,
+                               check_same_thread=False)
+    except sqlite3.Error as exc:
+        raise PalaceError(f"{path}: cannot open the review database ({exc})") from None
+    conn.row_factory = sqlite3.Row
+    try:
+        conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
+        conn.execute("PRAGMA journal_mode = WAL")
+        # NORMAL in WAL mode: a killed process loses no commit; only a power cut may drop the
+        # last few (FULL would fsync every rating).
+        conn.execute("PRAGMA synchronous = NORMAL")
+        conn.execute("PRAGMA foreign_keys = ON")
+        if upgrade and version < SCHEMA_VERSION:
+            migrate(conn)
+    except sqlite3.DatabaseError as exc:
+        conn.close()
+        raise PalaceError(f"{path}: cannot prepare the review database ({exc})") from None
+    except BaseException:
+        conn.close()
+        raise
+    return conn
+
+
+@contextmanager
+def transaction(conn: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
+    """BEGIN IMMEDIATE … COMMIT: the write lock is taken up front, so a second instance waits
+    (busy_timeout) instead of failing halfway; on any error nothing is written."""
+    conn.execute("BEGIN IMMEDIATE")
+    try:
+        yield conn
+    except BaseException:
+        conn.execute("ROLLBACK")
+        raise
+    conn.execute("COMMIT")
+
+
+def get_setting(conn: sqlite3.Connection, key: str, default: str) -> str:
+    row = conn.execute("SELECT value FROM settings WHERE key = ?", (key,)).fetchone()
+    return default if row is None else str(row[0])
+
+
+def set_setting(conn: sqlite3.Connection, key: str, value: str) -> None:
+    with transaction(conn):
+        conn.execute("INSERT INTO settings (key, value) VALUES (?, ?) "
+                     "ON CONFLICT (key) DO UPDATE SET value = excluded.value", (key, value))

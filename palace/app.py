@@ -1,0 +1,120 @@
+"""The DQN Palace TUI: `PalaceApp` and `run_app()` (what plain `palace` opens).
+
+Start-up stays light: the map needs only the content (TOML) and Textual. torch, gymnasium and
+the demo modules are imported by the card screen, the demo panel and the game screens when the
+learner opens them, in thread workers, so the palace opens in well under a second.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from textual.app import App
+from textual.binding import Binding
+
+from palace.screens.palette import PalaceCommands
+
+# The screens other parts of the palace build; imported only when the learner asks for them.
+REVIEW_SCREEN = "palace.screens.review:ReviewScreen"
+STATS_SCREEN = "palace.screens.stats:StatsScreen"
+PLAY_SCREEN = "palace.screens.play:PlayScreen"
+
+
+class PalaceApp(App):
+    """Five rooms on a route; each room's objects are cards over the live DQN code."""
+
+    TITLE = "DQN Palace"
+    SUB_TITLE = "Deep Q-Networks as a memory palace"
+    CSS_PATH = "app.tcss"
+    COMMANDS = App.COMMANDS | {PalaceCommands}
+    BINDINGS = [
+        Binding("question_mark", "help", "Help", key_display="?"),
+        Binding("ctrl+p", "command_palette", "Commands", show=False),
+    ]
+
+    def __init__(self, palace: Any | None = None) -> None:
+        """`palace` is a loaded palace (tests pass a small one); None loads `content/`."""
+        super().__init__()
+        if palace is None:
+            from palace.content import load_palace
+
+            palace = load_palace()
+        self.palace = palace
+
+    # -- finding things on the route -------------------------------------------------------
+
+    @property
+    def rooms(self) -> list[Any]:
+        return list(self.palace.rooms)
+
+    def room(self, room_id: str) -> Any:
+        for room in self.palace.rooms:
+            if room.id == room_id:
+                return room
+        raise KeyError(room_id)
+
+    def find_card(self, card_id: str) -> tuple[Any, int]:
+        """(room, index of the card in its room) for a card id."""
+        for room in self.palace.rooms:
+            for index, card in enumerate(room.cards):
+                if card.id == card_id:
+                    return room, index
+        raise KeyError(card_id)
+
+    # -- navigation ------------------------------------------------------------------------
+
+    def on_mount(self) -> None:
+        from palace.screens.map import MapScreen
+
+        self.push_screen(MapScreen())
+
+    def open_room(self, room_id: str) -> None:
+        from palace.screens.room import RoomScreen
+
+        self.push_screen(RoomScreen(room_id))
+
+    def open_card(self, card_id: str) -> None:
+        from palace.screens.card import CardScreen
+
+        self.push_screen(CardScreen(card_id))
+
+    def open_review(self, scope: str | None = None) -> None:
+        """The review session: everything due, or only one room's or one card's prompts."""
+        kwargs = {"scope": scope} if scope else {}
+        self._open_other(REVIEW_SCREEN, "Review", **kwargs)
+
+    def open_stats(self) -> None:
+        self._open_other(STATS_SCREEN, "Stats")
+
+    def open_play(self) -> None:
+        self._open_other(PLAY_SCREEN, "Pong")
+
+    def _open_other(self, ref: str, label: str, **kwargs: Any) -> None:
+        module_name, _, class_name = ref.partition(":")
+        try:
+            screen_class = getattr(importlib.import_module(module_name), class_name)
+        except (ModuleNotFoundError, AttributeError):
+            self.notify(f"{label} is not built yet in this version of the palace.",
+                        title=label, severity="warning")
+            return
+        try:
+            screen = screen_class(**kwargs)
+        except Exception as exc:  # a broken screen must not take the palace down with it
+            self.notify(f"{label} could not open: {exc}", title=label, severity="error")
+            return
+        self.push_screen(screen)
+
+    def action_help(self) -> None:
+        from palace.screens.help import HelpScreen
+
+        if isinstance(self.screen, HelpScreen):
+            self.pop_screen()
+            return
+        self.push_screen(HelpScreen(self.screen))
+
+
+def run_app() -> int:
+    """Open the palace in the terminal; returns the process exit status."""
+    PalaceApp().run()
+    return 0

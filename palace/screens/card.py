@@ -1,0 +1,117 @@
+"""A card: one object of a room — the scene first, then the idea, the live code, the experiment."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import VerticalScroll
+from textual.screen import Screen
+from textual.widgets import Button, Footer, Header, Markdown, Static
+
+from palace.widgets.code_view import CodeView
+from palace.widgets.demo_panel import DemoPanel
+
+PROMPT_KIND_NAMES = {
+    "recall": "recall",
+    "choice": "multiple choice",
+    "order": "put in order",
+    "cloze": "fill the gap in the code",
+    "predict": "predict what the code computes",
+    "peg": "major-system peg",
+}
+
+
+class CardScreen(Screen):
+    """One object of a room, over the real code it stands for."""
+
+    BINDINGS = [
+        Binding("n", "walk(1)", "Next object"),
+        Binding("b", "walk(-1)", "Previous object"),
+        Binding("d", "run_demo", "Run experiment"),
+        Binding("r", "quiz", "Quiz me on this card"),
+        Binding("escape", "back", "Back to the room"),
+        Binding("question_mark", "app.help", "Help", key_display="?"),
+    ]
+
+    def __init__(self, card_id: str) -> None:
+        super().__init__(name=card_id)
+        self.card_id = card_id
+
+    @property
+    def card(self) -> Any:
+        return self.app.palace.card(self.card_id)
+
+    def compose(self) -> ComposeResult:
+        card = self.card
+        room, index = self.app.find_card(self.card_id)
+        yield Header()
+        with VerticalScroll(id="card"):
+            yield Static(
+                f"[b]{card.object}[/b] — {card.concept}\n"
+                f"[dim]Room {room.number} · {room.name} · object {index + 1} of {len(room.cards)}[/dim]",
+                id="card-title",
+            )
+            yield from _section("The scene — picture it", "story", Markdown(card.story))
+            yield from _section("What it means", "meaning", Markdown(card.meaning))
+            yield from _section("Why DQN needs it", "why", Markdown(card.why))
+            if card.formula:
+                yield from _section("Formula", "formula", Static(card.formula, id="formula"))
+            if card.paper_check:
+                yield from _section("Paper check", "paper-check", Markdown(card.paper_check))
+            if card.code:
+                yield Static("[b]Live code[/b] — read from the running project", classes="section-title")
+                for n, ref in enumerate(card.code):
+                    yield CodeView(ref, id=f"code-{n}")
+            if card.demo:
+                yield Static("[b]Experiment[/b] — change a value, then Run", classes="section-title")
+                yield DemoPanel(card.demo, id="demo")
+            if card.prompts:
+                count = len(card.prompts)
+                yield Static(f"[b]Test yourself[/b] — {count} prompt{'s' if count != 1 else ''}",
+                             classes="section-title")
+                for prompt in card.prompts:
+                    kind = PROMPT_KIND_NAMES.get(prompt.kind, prompt.kind)
+                    yield Static(f"• {prompt.question} [dim]({kind})[/dim]", classes="prompt")
+                yield Button("Quiz me on this card (r)", id="quiz")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.title = f"{self.card.object} — {self.card.concept}"
+        self.query_one("#card", VerticalScroll).focus()
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        if event.button.id == "quiz":
+            event.stop()
+            self.action_quiz()
+
+    def action_walk(self, step: int) -> None:
+        """Next/previous object along the route, crossing into the next/previous room."""
+        cards = self.app.palace.cards()
+        ids = [c.id for c in cards]
+        index = ids.index(self.card_id) + step
+        if 0 <= index < len(ids):
+            self.app.switch_screen(CardScreen(ids[index]))
+        else:
+            self.notify("That was the last object of the palace." if step > 0 else
+                        "This is the first object of the palace.")
+
+    def action_run_demo(self) -> None:
+        panels = self.query(DemoPanel)
+        if panels:
+            panels.first().run()
+        else:
+            self.notify("This card has no experiment.")
+
+    def action_quiz(self) -> None:
+        self.app.open_review(scope=self.card_id)
+
+    def action_back(self) -> None:
+        self.app.pop_screen()
+
+
+def _section(title: str, name: str, body: Any) -> list[Any]:
+    body.add_class("section-body")
+    body.add_class(f"section-{name}")
+    return [Static(f"[b]{title}[/b]", classes="section-title"), body]

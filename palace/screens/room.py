@@ -1,0 +1,94 @@
+"""A room: its introduction and its objects in route order."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Vertical, VerticalScroll
+from textual.screen import Screen
+from textual.widgets import Footer, Header, Markdown, OptionList, Static
+from textual.widgets.option_list import Option
+
+
+class RoomScreen(Screen):
+    """One room of the palace; Enter opens the highlighted object's card."""
+
+    BINDINGS = [
+        Binding("enter", "open_card", "Open object", show=False),
+        # priority: the object list would otherwise take ←/→ for horizontal scrolling
+        Binding("left", "walk(-1)", "Previous room", key_display="←", priority=True),
+        Binding("right", "walk(1)", "Next room", key_display="→", priority=True),
+        Binding("r", "quiz", "Quiz me on this room"),
+        Binding("escape", "back", "Back to the map"),
+        Binding("question_mark", "app.help", "Help", key_display="?"),
+    ]
+
+    def __init__(self, room_id: str) -> None:
+        super().__init__(name=room_id)
+        self.room_id = room_id
+
+    @property
+    def room(self) -> Any:
+        return self.app.room(self.room_id)
+
+    def compose(self) -> ComposeResult:
+        room = self.room
+        rooms = self.app.rooms
+        yield Header()
+        with Vertical(id="room"):
+            yield Static(
+                f"[b]Room {room.number} of {len(rooms)} · {room.name}[/b]\n[i]{room.topic}[/i]",
+                id="room-title",
+            )
+            with VerticalScroll(id="room-intro"):
+                yield Markdown(room.intro)
+            count = len(room.cards)
+            yield Static(f"[b]Objects in this room[/b] ({count}) — Enter opens one", id="objects-title")
+            options = [
+                Option(f"{i}. {card.object} — {card.concept}", id=card.id)
+                for i, card in enumerate(room.cards, 1)
+            ]
+            yield OptionList(*options, id="objects")
+            yield Static(self._route_hint(), id="route-hint")
+        yield Footer()
+
+    def _route_hint(self) -> str:
+        rooms = self.app.rooms
+        index = [r.id for r in rooms].index(self.room_id)
+        before = f"← {rooms[index - 1].number} {rooms[index - 1].name}" if index > 0 else ""
+        after = f"{rooms[index + 1].number} {rooms[index + 1].name} →" if index + 1 < len(rooms) else ""
+        return "   ".join(part for part in (before, after) if part)
+
+    def on_mount(self) -> None:
+        self.title = f"Room {self.room.number}: {self.room.name}"
+        objects = self.query_one("#objects", OptionList)
+        objects.focus()
+        if objects.option_count:
+            objects.highlighted = 0
+
+    def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
+        event.stop()
+        self.app.open_card(event.option.id)
+
+    def action_open_card(self) -> None:
+        objects = self.query_one("#objects", OptionList)
+        if objects.highlighted is not None:
+            self.app.open_card(objects.get_option_at_index(objects.highlighted).id)
+
+    def action_walk(self, step: int) -> None:
+        """Walk to the previous/next room along the route (replacing this one on the stack)."""
+        ids = [r.id for r in self.app.rooms]
+        index = ids.index(self.room_id) + step
+        if 0 <= index < len(ids):
+            self.app.switch_screen(RoomScreen(ids[index]))
+        else:
+            self.notify("That is the end of the route." if step > 0 else
+                        "This is the first room of the route.")
+
+    def action_quiz(self) -> None:
+        self.app.open_review(scope=self.room_id)
+
+    def action_back(self) -> None:
+        self.app.pop_screen()

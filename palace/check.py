@@ -1,0 +1,363 @@
+"""`palace check`: every problem in content/, each as `file:line: message`.
+
+The loader (`palace.content.parse_palace`) reports what stops the palace from being built;
+this module adds everything that keeps the cards true and complete: unknown keys (likely typos),
+id forms, route numbers, code and demo references, cloze fragments against the live source,
+`predict` functions that run, placeholders, pegs and the major system, and the minimums of the
+issue (6 cards per room, 3 prompts per card, every prompt kind used).
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from palace.content import (
+    CARD_FIELDS,
+    PLACEHOLDER,
+    PROMPT_COMMON,
+    PROMPT_FIELDS,
+    PROMPT_KINDS,
+    ROOM_FIELDS,
+    TEXT_FIELDS,
+    Issue,
+    Palace,
+    TomlLines,
+    compute_prediction,
+    display_path,
+    live_source,
+    parse_palace,
+    placeholder_problem,
+    read_toml,
+)
+from palace.errors import PalaceError
+
+MIN_CARDS_PER_ROOM = 6
+MIN_PROMPTS_PER_CARD = 3
+SLUG = re.compile(r"[a-z0-9][a-z0-9-]*\Z")
+
+
+@dataclass
+class Report:
+    issues: list[Issue]
+    rooms: int
+    cards: int
+    prompts: int
+
+    @property
+    def ok(self) -> bool:
+        return not self.issues
+
+    def summary(self) -> str:
+        counts = ", ".join(_plural(n, word) for n, word in
+                           ((self.rooms, "room"), (self.cards, "card"), (self.prompts, "prompt")))
+        if self.ok:
+            return f"{counts}: ok"
+        return f"{counts}: {_plural(len(self.issues), 'error')}"
+
+
+def _plural(count: int, word: str) -> str:
+    return f"{count} {word}{'' if count == 1 else 's'}"
+
+
+def check_content(root: Path) -> Report:
+    """Check the content folder `root`; the report holds every issue, sorted by file and line."""
+    if not (root / "palace.toml").is_file():
+        raise PalaceError(f"{display_path(root)}: not a content folder (no palace.toml)")
+    issues: list[Issue] = []
+    palace = parse_palace(root, issues, fill=False)
+    checker = _Checker(root, issues)
+    if palace is not None:
+        checker.check_palace_file()
+        checker.check_rooms(palace)
+    checker.check_major()
+    unique = {(i.path, i.line, i.message): i for i in issues}
+    ordered = sorted(unique.values(), key=lambda i: (i.path, i.line))
+    cards = sum(len(r.cards) for r in palace.rooms) if palace else 0
+    prompts = sum(len(c.prompts) for r in palace.rooms for c in r.cards) if palace else 0
+    return Report(ordered, len(palace.rooms) if palace else 0, cards, prompts)
+
+
+def _unknown_keys(table: dict[str, Any], known: set[str], where: str,
+                  at: Callable[[str | None], int], shown: str, issues: list[Issue]) -> None:
+    for key in table:
+        if key not in known:
+            near = difflib.get_close_matches(key, sorted(known), n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else " (a typo?)"
+            issues.append(Issue(shown, at(key), f"{where}: unknown key {key!r}{hint}"))
+
+
+def _normalise(text: str) -> str:
+    return " ".join(text.split())
+
+
+class _Checker:
+    def __init__(self, root: Path, issues: list[Issue]) -> None:
+        self.root = root
+        self.issues = issues
+        self._sources: dict[str, str | None] = {}
+        self.kinds_used: set[str] = set()
+        self.major_pegs: dict[str, str] | None = None
+        self._ref_errors: dict[str, str] = {}
+
+    def add(self, path: str, line: int, message: str) -> None:
+        self.issues.append(Issue(path, line, message))
+
+    def source(self, ref: str, path: str, line: int) -> str | None:
+        """Live source of a code ref, reporting a dangling one once per place."""
+        if ref not in self._sources:
+            try:
+                self._sources[ref] = live_source(ref)
+            except PalaceError as exc:
+                self._sources[ref] = None
+                self._ref_errors[ref] = str(exc)
+            except Exception as exc:  # importing the module itself failed
+                self._sources[ref] = None
+                self._ref_errors[ref] = f"code reference {ref!r}: import failed: {type(exc).__name__}: {exc}"
+        if self._sources[ref] is None:
+            self.add(path, line, self._ref_errors[ref])
+        return self._sources[ref]
+
+    # ------------------------------------------------------------ palace.toml and rooms
+
+    def check_palace_file(self) -> None:
+        path = self.root / "palace.toml"
+        data, lines = read_toml(path, [])
+        if data is None or lines is None:
+            return
+        shown = display_path(path)
+        _unknown_keys(data, {"title", "rooms"}, "palace.toml", lines.top, shown, self.issues)
+        listed = set(data.get("rooms", []))
+        if len(listed) != len(data.get("rooms", [])):
+            self.add(shown, lines.top("rooms"), "a room is listed twice in rooms")
+        rooms_dir = self.root / "rooms"
+        for extra in sorted(rooms_dir.glob("*.toml")) if rooms_dir.is_dir() else []:
+            if extra.stem not in listed:
+                self.add(display_path(extra), 1, f"room file is not listed in {shown} rooms")
+
+    def check_rooms(self, palace: Palace) -> None:
+        data, _ = read_toml(self.root / "palace.toml", [])
+        route = [r for r in (data or {}).get("rooms", []) if isinstance(r, str)]
+        for room in palace.rooms:
+            position = route.index(room.id) + 1 if room.id in route else 0
+            path = self.root / "rooms" / f"{room.id}.toml"
+            data, lines = read_toml(path, [])
+            if data is None or lines is None:
+                continue
+            shown = display_path(path)
+            if room.number != position:
+                self.add(shown, lines.top("number"), f"room {room.id}: number is {room.number}, "
+                         f"but it is room {position} on the route in palace.toml")
+            _unknown_keys(data, set(ROOM_FIELDS), f"room {room.id}", lines.top, shown, self.issues)
+            self.check_text(data, lines.top, shown)
+            cards = [c for c in data.get("cards", []) if isinstance(c, dict)]
+            if len(cards) < MIN_CARDS_PER_ROOM:
+                self.add(shown, lines.top("id"), f"room {room.id} has {len(cards)} cards; "
+                         f"at least {MIN_CARDS_PER_ROOM} are needed")
+            for ci, card in enumerate(cards):
+                self.check_card(room.id, ci, card, lines, shown)
+        unused = [k for k in PROMPT_KINDS if k not in self.kinds_used]
+        if unused and palace.rooms:
+            self.add(display_path(self.root / "palace.toml"), 1,
+                     f"prompt kind{'s' if len(unused) > 1 else ''} never used: {', '.join(unused)}")
+
+    def check_text(self, table: dict[str, Any], at: Callable[[str | None], int], shown: str) -> None:
+        """Placeholders in the text fields are known; required text is not blank."""
+        for key, value in table.items():
+            if key not in TEXT_FIELDS:
+                continue
+            texts = value if isinstance(value, list) else [value]
+            for text in texts:
+                if not isinstance(text, str):
+                    continue
+                for match in PLACEHOLDER.finditer(text):
+                    problem = placeholder_problem(match)
+                    if problem:
+                        self.add(shown, at(key), problem)
+                if key in ("story", "meaning", "why", "question", "object", "concept", "intro") \
+                        and not text.strip():
+                    self.add(shown, at(key), f"{key} is empty")
+
+    def check_card(self, room_id: str, ci: int, card: dict[str, Any], lines: TomlLines,
+                   shown: str) -> None:
+        def at(key: str | None) -> int:
+            return lines.card(ci, key)
+
+        card_id = card.get("id")
+        if not isinstance(card_id, str):
+            return  # the loader reported it
+        _unknown_keys(card, set(CARD_FIELDS), f"card {card_id}", at, shown, self.issues)
+        if not (card_id.startswith(room_id + ".") and SLUG.match(card_id[len(room_id) + 1:])):
+            self.add(shown, at("id"), f"card id {card_id!r} must be '{room_id}.<slug>' "
+                     "(lowercase letters, digits, dashes)")
+        self.check_text(card, at, shown)
+        code = card.get("code", [])
+        if not code:
+            self.add(shown, at("code" if "code" in card else "id"),
+                     f"card {card_id}: no code reference (every card points at its live code)")
+        for ref in code if isinstance(code, list) else []:
+            if isinstance(ref, str):
+                self.source(ref, shown, at("code"))
+        demo_ref = card.get("demo")
+        if isinstance(demo_ref, str):
+            self.check_demo(demo_ref, shown, at("demo"))
+        for number in card.get("pegs", []) if isinstance(card.get("pegs"), list) else []:
+            if isinstance(number, str) and number not in self.pegs():
+                self.add(shown, at("pegs"), f"card {card_id}: peg {number!r} is not in major.toml")
+        prompts = [p for p in card.get("prompts", []) if isinstance(p, dict)]
+        if len(prompts) < MIN_PROMPTS_PER_CARD:
+            self.add(shown, at("id"), f"card {card_id} has {len(prompts)} prompts; "
+                     f"at least {MIN_PROMPTS_PER_CARD} are needed")
+        for pi, prompt in enumerate(prompts):
+            self.check_prompt(card_id, card, ci, pi, prompt, lines, shown)
+
+    def check_demo(self, ref: str, shown: str, line: int) -> None:
+        from palace.demos.base import get_demo
+
+        try:
+            get_demo(ref)
+        except PalaceError as exc:
+            self.add(shown, line, str(exc))
+        except Exception as exc:
+            self.add(shown, line, f"demo reference {ref!r}: import failed: {type(exc).__name__}: {exc}")
+
+    def check_prompt(self, card_id: str, card: dict[str, Any], ci: int, pi: int,
+                     prompt: dict[str, Any], lines: TomlLines, shown: str) -> None:
+        def at(key: str | None) -> int:
+            return lines.prompt(ci, pi, key)
+
+        prompt_id, kind = prompt.get("id"), prompt.get("kind")
+        if not isinstance(prompt_id, str):
+            return  # the loader reported it
+        if not (prompt_id.startswith(card_id + ".") and SLUG.match(prompt_id[len(card_id) + 1:])):
+            self.add(shown, at("id"), f"prompt id {prompt_id!r} must be '{card_id}.<slug>'")
+        if kind not in PROMPT_FIELDS:
+            return  # the loader reported it
+        self.kinds_used.add(kind)
+        where = f"prompt {prompt_id}"
+        _unknown_keys(prompt, set(PROMPT_COMMON) | set(PROMPT_FIELDS[kind]), f"{where} ({kind})",
+                      at, shown, self.issues)
+        self.check_text(prompt, at, shown)
+        check = getattr(self, f"check_{kind}")
+        check(where, card, prompt, at, shown)
+
+    # ------------------------------------------------------------ one method per prompt kind
+
+    def check_recall(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
+        answers = prompt.get("answers")
+        if isinstance(answers, list) and not [a for a in answers if isinstance(a, str) and a.strip()]:
+            self.add(shown, at("answers"), f"{where}: answers is empty")
+
+    def check_choice(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
+        options, answer = prompt.get("options"), prompt.get("answer")
+        if not isinstance(options, list) or not isinstance(answer, str):
+            return
+        if len(options) < 2:
+            self.add(shown, at("options"), f"{where}: a choice needs at least 2 options")
+        letters = "abcdefghijklmnopqrstuvwxyz"[: len(options)]
+        if len(answer.strip()) != 1 or answer.strip().lower() not in letters:
+            self.add(shown, at("answer"), f"{where}: answer {answer!r} is not the letter of an "
+                     f"option (a..{letters[-1] if letters else 'a'})")
+
+    def check_order(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
+        items = prompt.get("items")
+        if isinstance(items, list):
+            if len(items) < 3:
+                self.add(shown, at("items"), f"{where}: an order prompt needs at least 3 items")
+            if len(set(items)) != len(items):
+                self.add(shown, at("items"), f"{where}: items repeat, so their order is ambiguous")
+
+    def check_cloze(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
+        ref, fragment = prompt.get("code"), prompt.get("fragment")
+        if not isinstance(ref, str) or not isinstance(fragment, str):
+            return
+        if ref not in (card.get("code") or []):
+            self.add(shown, at("code"), f"{where}: code {ref!r} is not one of the card's code refs")
+        if not fragment.strip():
+            self.add(shown, at("fragment"), f"{where}: fragment is empty")
+            return
+        source = self.source(ref, shown, at("code"))
+        if source is not None and _normalise(fragment) not in _normalise(source):
+            self.add(shown, at("fragment"), f"{where}: cloze fragment {_normalise(fragment)!r} "
+                     f"is no longer in the live source of {ref}")
+
+    def check_predict(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
+        from palace.content import Prompt
+
+        ref = prompt.get("compute")
+        if not isinstance(ref, str):
+            return
+        probe = Prompt(id=str(prompt.get("id")), card_id="", room_id="", kind="predict",
+                       question="", compute=ref)
+        try:
+            value = compute_prediction(probe)
+        except Exception as exc:
+            message = str(exc) if isinstance(exc, PalaceError) else f"{type(exc).__name__}: {exc}"
+            self.add(shown, at("compute"), f"{where}: compute {ref} failed: {message}")
+            return
+        if value is None:
+            self.add(shown, at("compute"), f"{where}: compute {ref} returned no value")
+
+    def check_peg(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
+        number, direction = prompt.get("number"), prompt.get("direction")
+        if isinstance(number, str) and number not in self.pegs():
+            self.add(shown, at("number"), f"{where}: number {number!r} has no peg in major.toml")
+        if direction not in ("to_word", "to_number"):
+            self.add(shown, at("direction"), f"{where}: direction {direction!r} must be "
+                     "'to_word' or 'to_number'")
+
+    # ------------------------------------------------------------ major.toml
+
+    def pegs(self) -> dict[str, str]:
+        if self.major_pegs is None:
+            data, _ = read_toml(self.root / "major.toml", [])
+            pegs = (data or {}).get("pegs")
+            from palace.major import ALL_NUMBERS
+
+            pegs = pegs if isinstance(pegs, dict) else {}
+            self.major_pegs = {str(k): v for k, v in pegs.items() if str(k) in ALL_NUMBERS}
+        return self.major_pegs
+
+    def check_major(self) -> None:
+        from palace.major import ALL_NUMBERS, word_to_number
+
+        path = self.root / "major.toml"
+        data, lines = read_toml(path, self.issues)
+        if data is None or lines is None:
+            return
+        shown = display_path(path)
+        _unknown_keys(data, {"rules", "pegs"}, "major.toml", lines.top, shown, self.issues)
+        rules, pegs = data.get("rules"), data.get("pegs")
+        if not isinstance(rules, dict) or not isinstance(pegs, dict):
+            self.add(shown, 1, "major.toml needs a [rules] and a [pegs] table")
+            return
+
+        def line_of(table: str, key: str) -> int:
+            section = next((n for n, name in lines.headers if name == table), 1)
+            end = next((n for n, _ in lines.headers if n > section), len(lines.lines) + 1)
+            return lines._key_in(section, end, key)
+
+        for digit in (str(d) for d in range(10)):
+            if not str(rules.get(digit, "")).strip():
+                self.add(shown, line_of("rules", digit), f"rules: no consonant sounds for digit {digit}")
+        for key in rules:
+            if key not in {str(d) for d in range(10)}:
+                self.add(shown, line_of("rules", key), f"rules: {key!r} is not a digit 0..9")
+        missing = [n for n in ALL_NUMBERS if n not in pegs]
+        if missing:
+            shown_missing = ", ".join(missing[:10]) + (" …" if len(missing) > 10 else "")
+            self.add(shown, line_of("pegs", None), f"pegs: {len(missing)} numbers have no peg "
+                     f"word: {shown_missing}")
+        for number, word in pegs.items():
+            line = line_of("pegs", number)
+            if number not in ALL_NUMBERS:
+                self.add(shown, line, f"pegs: {number!r} is not a number 0..9 or 00..99")
+            elif not isinstance(word, str) or not word.strip():
+                self.add(shown, line, f"pegs: {number} needs a peg word (a string)")
+            elif word_to_number(word) != number:
+                self.add(shown, line, f"pegs: {word!r} decodes to {word_to_number(word) or 'nothing'!r} "
+                         f"by the consonant rules, not {number!r}")

@@ -72,6 +72,10 @@ def db_path() -> Path:
     return paths.data_dir() / DB_NAME
 
 
+def _one_line(exc: object) -> str:
+    return " ".join(str(exc).split())[:120]
+
+
 def _move_aside_hint(path: Path) -> str:
     return f"move it aside (mv '{path}' '{path}.bad') and palace starts a fresh one"
 
@@ -90,11 +94,16 @@ def inspect(path: Path) -> int:
     if header != SQLITE_HEADER:
         raise PalaceError(f"{path}: not a SQLite database (corrupt or a foreign file); "
                           + _move_aside_hint(path))
+    # mode=ro never writes the database. If no -wal file exists, nobody has it open and every
+    # commit is in the main file, so immutable=1 reads it without creating -wal/-shm beside it
+    # (a refused file must stay exactly as it was). Otherwise (another instance, or a WAL left
+    # by a killed process) read through the existing WAL.
+    no_wal = not Path(f"{path}-wal").exists()
+    uri = f"{path.resolve().as_uri()}?mode=ro" + ("&immutable=1" if no_wal else "")
     try:
-        # mode=ro never creates or rewrites the file; a WAL left by a killed process is read.
-        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=5)
+        conn = sqlite3.connect(uri, uri=True, timeout=5)
     except sqlite3.Error as exc:
-        raise PalaceError(f"{path}: cannot open the review database ({exc})") from None
+        raise PalaceError(f"{path}: cannot open the review database ({_one_line(exc)})") from None
     try:
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
         app_id = conn.execute("PRAGMA application_id").fetchone()[0]
@@ -112,11 +121,12 @@ def inspect(path: Path) -> int:
                               f"{sorted(EXPECTED_TABLES - tables)}; " + _move_aside_hint(path))
         problems = [row[0] for row in conn.execute("PRAGMA integrity_check")]
         if problems != ["ok"]:
-            raise PalaceError(f"{path}: review database is corrupt ({problems[0][:80]}); "
+            first = " ".join(" ".join(problems).replace("*** in database main ***", "").split())
+            raise PalaceError(f"{path}: review database is corrupt ({first[:80]}); "
                               + _move_aside_hint(path))
         return version
     except sqlite3.DatabaseError as exc:
-        raise PalaceError(f"{path}: review database is unreadable ({exc}); "
+        raise PalaceError(f"{path}: review database is unreadable ({_one_line(exc)}); "
                           + _move_aside_hint(path)) from None
     finally:
         conn.close()
@@ -154,7 +164,7 @@ def connect(path: Path | None = None, *, upgrade: bool = True) -> sqlite3.Connec
         conn = sqlite3.connect(path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None,
                                check_same_thread=False)
     except sqlite3.Error as exc:
-        raise PalaceError(f"{path}: cannot open the review database ({exc})") from None
+        raise PalaceError(f"{path}: cannot open the review database ({_one_line(exc)})") from None
     conn.row_factory = sqlite3.Row
     try:
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
@@ -167,7 +177,7 @@ def connect(path: Path | None = None, *, upgrade: bool = True) -> sqlite3.Connec
             migrate(conn)
     except sqlite3.DatabaseError as exc:
         conn.close()
-        raise PalaceError(f"{path}: cannot prepare the review database ({exc})") from None
+        raise PalaceError(f"{path}: cannot prepare the review database ({_one_line(exc)})") from None
     except BaseException:
         conn.close()
         raise

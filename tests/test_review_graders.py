@@ -1,0 +1,164 @@
+"""Every grader on right, near and wrong answers, and on hostile input (never an exception)."""
+
+from __future__ import annotations
+
+import pytest
+
+from palace.major import word_to_number
+from palace.review import graders
+from palace.review.graders import grade
+from test_review_fixtures import make_palace
+
+HOSTILE = [
+    "", "   \t\n ", "x" * 10_000, "\x00\x01\x1b[2J\x7f", "🤖🐟🔥" * 50, "שלום עולם",
+    "\u202eevil\u202c", "ﬁre", "9" * 5000, "(" * 3000, "torch.Size([" + "9," * 4000 + "])",
+    "1e999", "nan", "-inf", "%", "0x10", "٤", "\ud800",
+]
+
+
+@pytest.fixture(scope="module")
+def prompts():
+    palace = make_palace()
+    return {p.id.rsplit(".", 1)[1]: p for p in palace.prompts()}
+
+
+def _grade(prompt, text, **ctx):
+    if prompt.kind == "peg":
+        ctx.setdefault("palace_word", "fire" if prompt.number == "84" else "ear")
+        ctx.setdefault("word_to_number", word_to_number)
+    if prompt.kind == "predict":
+        ctx.setdefault("expected_value", 3)
+    return grade(prompt, text, **ctx)
+
+
+def test_recall_normalises_case_spacing_punctuation_and_unicode():
+    answers = ["Frame skipping"]
+    for text in ["frame skipping", "  FRAME   skipping! ", "frame-skipping", "Ｆｒａｍｅ skipping"]:
+        assert graders.grade_recall(answers, text).verdict == "right", text
+    assert graders.grade_recall(answers, "frame skiping").verdict == "close"
+    assert graders.grade_recall(answers, "replay buffer").verdict == "wrong"
+
+
+def test_recall_numbers_compare_numerically():
+    for text in ["0.99", ".99", "99 %", "99%", "0.990", "99/100"]:
+        assert graders.grade_recall(["0.99"], text).verdict == "right", text
+    assert graders.grade_recall(["1e-4"], "0.0001").right
+    assert graders.grade_recall(["1e-4"], "10^-4").right
+    assert graders.grade_recall(["1000"], "1,000").right
+    assert graders.grade_recall(["0.99"], "0.98").verdict == "close"
+    assert graders.grade_recall(["0.99"], "0.5").verdict == "wrong"
+    assert graders.grade_recall(["4", "four"], "Four").right  # any accepted answer counts
+
+
+def test_near_miss_carries_a_diff_against_the_expected_answer():
+    result = graders.grade_recall(["grayscale"], "greyscale")
+    assert result.verdict == "close"
+    assert "".join(text for op, text in result.diff if op != "+") == "grayscale"
+    assert ("-", "a") in result.diff and ("+", "e") in result.diff
+
+
+def test_suggested_rating_follows_the_verdict():
+    assert graders.grade_recall(["4"], "4").suggested_rating == 3
+    assert graders.grade_recall(["grayscale"], "greyscale").suggested_rating == 2
+    assert graders.grade_recall(["4"], "7").suggested_rating == 1
+
+
+def test_choice_by_letter_or_text(prompts):
+    p = prompts["which"]
+    for text in ["b", "B", "(b)", "b)", "the last", "The LAST.", "b) the last"]:
+        assert _grade(p, text).right, text
+    assert _grade(p, "the lats").verdict == "close"
+    wrong = _grade(p, "a")
+    assert wrong.verdict == "wrong" and "the first" in wrong.detail
+    assert wrong.expected == "b) the last"
+    assert _grade(p, "z").verdict == "wrong"
+
+
+def test_order_by_shown_numbers_or_names_with_partial_credit(prompts):
+    p = prompts["steps"]  # right order: skip, grayscale, resize, stack
+    shown = [2, 0, 3, 1]  # shown as 1. resize 2. skip 3. stack 4. grayscale
+    assert _grade(p, "2 4 1 3", shown_order=shown).right
+    assert _grade(p, "2413", shown_order=shown).right
+    assert _grade(p, "skip, grayscale, resize, stack").right
+    assert _grade(p, "skip → greyscale → resize → stack").right
+    partial = _grade(p, "skip, grayscale, stack, resize")
+    assert partial.verdict == "close" and partial.credit == 0.5 and "2 of 4" in partial.detail
+    assert _grade(p, "stack, resize, grayscale, skip").verdict == "wrong"
+    assert "you gave 2 items" in _grade(p, "skip, grayscale").detail
+
+
+def test_cloze_ignores_whitespace_but_not_case(prompts):
+    p = prompts["cloze"]
+    assert _grade(p, "epsilon*epsilon_decay").right
+    assert _grade(p, "  epsilon  *   epsilon_decay ").right
+    assert _grade(p, "Epsilon * Epsilon_decay").verdict == "close"
+    assert _grade(p, "epsilon * epsilon_decy").verdict == "close"
+    assert _grade(p, "epsilon_min").verdict == "wrong"
+
+
+def test_predict_shapes_in_every_spelling():
+    for text in ["(6, 3)", "6x3", "6 × 3", "[6,3]", "torch.Size([6, 3])", "6 by 3", "(6,3,)"]:
+        assert graders.grade_predict((6, 3), text).right, text
+    assert graders.grade_predict((6, 3), "(3, 6)").verdict == "close"
+    assert graders.grade_predict((6, 3), "(6, 4)").verdict == "close"
+    assert graders.grade_predict((6, 3), "(1, 2, 3)").verdict == "wrong"
+    assert graders.grade_predict((6, 3), "six by three").detail == "not a shape"
+    assert graders.grade_predict((1, 3), "[1, 3]").expected == "(1, 3)"
+
+
+def test_predict_numbers_text_and_booleans():
+    assert graders.grade_predict(3, "3").right
+    assert graders.grade_predict(0.3, "30 %").right
+    assert graders.grade_predict(0.3, "0.4").verdict == "wrong"
+    assert graders.grade_predict("NOOP", "noop").right
+    assert graders.grade_predict(True, "yes").right
+    assert graders.grade_predict(False, "yes").verdict == "wrong"
+
+
+def test_predict_against_the_value_the_project_code_computes(prompts):
+    from palace.content import compute_prediction
+
+    p = prompts["leftfire"]
+    value = compute_prediction(p)
+    assert grade(p, str(value), expected_value=value).right
+    assert grade(p, str(value + 1), expected_value=value).verdict == "wrong"
+
+
+def test_peg_to_word_accepts_any_valid_peg_and_shows_the_palace_word(prompts):
+    p = prompts["peg84"]
+    assert _grade(p, "fire").right
+    own = _grade(p, "fur")  # f=8, r=4: the learner's own peg
+    assert own.right and own.expected == "fire" and "fire" in own.detail
+    assert _grade(p, "fier").verdict in ("right", "close")
+    wrong = _grade(p, "ball")
+    assert wrong.verdict == "wrong" and "95" in wrong.detail
+
+
+def test_peg_to_number_is_exact_about_leading_zeros(prompts):
+    p = prompts["ear"]
+    assert _grade(p, "4").right
+    assert _grade(p, " 4 ").right
+    assert _grade(p, "04").verdict == "close"
+    assert _grade(p, "5").verdict == "wrong"
+
+
+@pytest.mark.parametrize("text", HOSTILE, ids=range(len(HOSTILE)))
+def test_hostile_input_never_raises(prompts, text):
+    for prompt in prompts.values():
+        result = _grade(prompt, text)
+        assert result.verdict in ("right", "close", "wrong")
+        assert isinstance(result.expected, str)
+    for expected in [(6, 3), 0.99, "NOOP", True]:
+        graders.grade_predict(expected, text)
+
+
+def test_empty_answers_are_wrong_with_a_reason(prompts):
+    for prompt in prompts.values():
+        result = _grade(prompt, "   ")
+        assert result.verdict == "wrong" and result.detail == "no answer", prompt.id
+
+
+def test_clean_drops_controls_and_bidi_marks_and_caps_length():
+    assert graders.clean("a\x00b\u202ec") == "abc"
+    assert len(graders.clean("x" * 10_000)) == graders.MAX_ANSWER_CHARS
+    assert graders.clean(None) == ""

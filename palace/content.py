@@ -155,14 +155,17 @@ def content_root() -> Path:
     checkout = Path(palace.__file__).resolve().parent.parent / "content"
     if (checkout / "palace.toml").is_file():
         return checkout
-    from importlib import resources
+    import importlib.util
 
+    # content/ has no __init__.py, so in a wheel palace._content is a namespace package: look
+    # through its search locations rather than importlib.resources (a MultiplexedPath there).
     try:
-        installed = resources.files("palace._content")
+        spec = importlib.util.find_spec("palace._content")
     except ModuleNotFoundError:
-        installed = None
-    if installed is not None and installed.joinpath("palace.toml").is_file():
-        return Path(str(installed))
+        spec = None
+    for location in (spec.submodule_search_locations or []) if spec else []:
+        if (Path(location) / "palace.toml").is_file():
+            return Path(location)
     raise PalaceError(f"no content found: neither {checkout} nor an installed palace._content")
 
 

@@ -1,0 +1,39 @@
+"""`palace review`: open the palace straight on today's review (or one room's or card's)."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "review what is due today (spaced repetition), then new prompts up to the daily limit"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scope", nargs="?", metavar="ROOM_OR_CARD",
+                        help="only this room's or card's prompts (an id such as 'stone')")
+    parser.add_argument("--new-limit", type=int, metavar="N",
+                        help="new prompts per day (saved for next time; default 15)")
+    parser.add_argument("--retention", type=float, metavar="R",
+                        help="desired retention for scheduling, 0.70–0.99 (saved; default 0.9)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from palace.content import load_palace
+    from palace.review import scheduler, store
+    from palace.review.session import scope_prompts
+
+    palace = load_palace()
+    # Open (and check) the database before the TUI starts, so a broken file is one line here.
+    conn = store.connect()
+    try:
+        if args.new_limit is not None:
+            scheduler.set_new_limit(conn, args.new_limit)
+        if args.retention is not None:
+            scheduler.set_desired_retention(conn, args.retention)
+        if args.scope:
+            scope_prompts(palace, args.scope)  # an unknown id is a one-line error
+    finally:
+        conn.close()
+    from palace.screens.review import ReviewApp
+
+    ReviewApp(palace, scope=args.scope).run()
+    return 0

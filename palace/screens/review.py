@@ -1,0 +1,279 @@
+"""The Review screen: type an answer, see it graded, rate it 1–4, and on to the next prompt.
+
+The palace location (room and object) is the cue above every question. After Enter the
+grader's verdict, a diff for near misses, the answer and the card's story are shown, with the
+grader's suggested rating preselected (Enter accepts it). Each rating is committed to SQLite
+before the next prompt appears. `u` (when the answer box is not focused) or ctrl+z undoes the
+last rating; Escape ends the sitting with a summary.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.text import Text
+from textual import on, work
+from textual.app import App, ComposeResult
+from textual.binding import Binding
+from textual.containers import VerticalScroll
+from textual.screen import Screen
+from textual.widgets import Footer, Header, Input, Static
+
+from palace.errors import PalaceError
+from palace.review.graders import Grade
+from palace.review.scheduler import RATING_NAMES
+from palace.review.session import PromptView, ReviewSession, prepare
+
+VERDICT_STYLE = {"right": ("✓ right", "bold green"), "close": ("≈ close", "bold yellow"),
+                 "wrong": ("✗ wrong", "bold red")}
+
+
+def diff_text(grade: Grade) -> Text:
+    """The near miss against the expected answer: extra letters struck red, missing green."""
+    text = Text("  yours vs expected: ")
+    for op, part in grade.diff:
+        style = {"=": "", "-": "bold green underline", "+": "red strike"}[op]
+        text.append(part, style=style)
+    return text
+
+
+def format_seconds(seconds: float) -> str:
+    minutes, secs = divmod(int(round(seconds)), 60)
+    return f"{minutes}:{secs:02d}"
+
+
+class ReviewScreen(Screen):
+    """A review sitting: everything due (scope None), or one room's or card's prompts."""
+
+    DEFAULT_CSS = """
+    ReviewScreen #review-body { padding: 0 1; height: 1fr; }
+    ReviewScreen #cue { color: $accent; text-style: bold; height: auto; }
+    ReviewScreen #question { margin-top: 1; height: auto; }
+    ReviewScreen #lines { height: auto; margin-top: 1; color: $text-muted; }
+    ReviewScreen #answer { margin-top: 1; }
+    ReviewScreen #result { height: auto; margin-top: 1; }
+    ReviewScreen #rating { height: auto; margin-top: 1; }
+    ReviewScreen #summary { height: auto; padding: 1 2; border: round $accent; }
+    """
+
+    BINDINGS = [
+        Binding("escape", "finish", "End session"),
+        Binding("1", "rate(1)", "Again", show=False),
+        Binding("2", "rate(2)", "Hard", show=False),
+        Binding("3", "rate(3)", "Good", show=False),
+        Binding("4", "rate(4)", "Easy", show=False),
+        Binding("enter", "accept", "Accept rating", show=False),
+        Binding("u", "undo", "Undo"),
+        Binding("ctrl+z", "undo", "Undo", show=False, priority=True),
+    ]
+
+    def __init__(self, scope: str | None = None, *, new_limit: int | None = None) -> None:
+        super().__init__()
+        self.scope = scope
+        self.new_limit = new_limit
+        self.session: ReviewSession | None = None
+        self.view: PromptView | None = None
+        self.phase = "loading"  # loading → asking → graded → … → done
+        self.selected = 3
+        self._views: dict[str, PromptView] = {}
+
+    def compose(self) -> ComposeResult:
+        yield Header()
+        with VerticalScroll(id="review-body"):
+            yield Static("", id="cue")
+            yield Static("Opening the review…", id="question")
+            yield Static("", id="lines")
+            yield Input(placeholder="type your answer, Enter to check", id="answer")
+            yield Static("", id="result")
+            yield Static("", id="rating")
+            yield Static("", id="summary")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.sub_title = "Review" + (f" · {self.scope}" if self.scope else "")
+        self.query_one("#summary").display = False
+        try:
+            self.session = ReviewSession(self.app.palace, scope=self.scope,
+                                         new_limit=self.new_limit)
+        except PalaceError as exc:
+            self.phase = "done"
+            self.query_one("#answer").display = False
+            self.query_one("#question", Static).update(Text(f"Review unavailable: {exc}",
+                                                            style="bold red"))
+            return
+        self.next_prompt()
+
+    def on_unmount(self) -> None:
+        if self.session is not None:
+            self.session.conn.close()
+
+    # -- showing a prompt ------------------------------------------------------------------
+
+    def next_prompt(self) -> None:
+        session = self.session
+        assert session is not None
+        prompt = session.current
+        if prompt is None:
+            self.show_summary(finished=True)
+            return
+        self.phase = "loading"
+        answer = self.query_one("#answer", Input)
+        answer.value = ""
+        answer.disabled = True
+        self.query_one("#result", Static).update("")
+        self.query_one("#rating", Static).update("")
+        done, left = len(session.rated), len(session.queue)
+        self.query_one("#cue", Static).update(f"{self._place(prompt)}    ({done} done, {left} to go)")
+        self.query_one("#question", Static).update(Text(prompt.question))
+        self.query_one("#lines", Static).update("")
+        if prompt.id in self._views:
+            self.show_view(self._views[prompt.id])
+        else:
+            self.query_one("#lines", Static).update("preparing…")
+            self.prepare_view(prompt)
+
+    def _place(self, prompt: Any) -> str:
+        palace = self.app.palace
+        room = palace.room(prompt.room_id)
+        return f"Room {room.number} · {room.name} — {palace.card(prompt.card_id).object}"
+
+    @work(thread=True, exclusive=True, group="prepare")
+    def prepare_view(self, prompt: Any) -> None:
+        """predict and cloze prompts run or read project code: keep it off the UI thread."""
+        view = prepare(self.app.palace, prompt)
+        self.app.call_from_thread(self.show_view, view)
+
+    def show_view(self, view: PromptView) -> None:
+        session = self.session
+        if session is None or session.current is None or session.current.id != view.prompt.id:
+            return  # the learner moved on (undo, finish) while it was being prepared
+        self._views[view.prompt.id] = view
+        if view.problem:
+            self.notify(view.problem, severity="warning", title="Skipped")
+            session.skip()
+            self.next_prompt()
+            return
+        self.view = view
+        self.query_one("#lines", Static).update(Text("\n".join(view.lines)))
+        answer = self.query_one("#answer", Input)
+        answer.display = True
+        answer.disabled = False
+        answer.focus()
+        session.shown()
+        self.phase = "asking"
+
+    # -- answering and rating --------------------------------------------------------------
+
+    @on(Input.Submitted, "#answer")
+    def check_answer(self, event: Input.Submitted) -> None:
+        event.stop()
+        if self.phase != "asking" or self.session is None:
+            return
+        grade = self.session.answer(event.value, self.view)
+        self.phase = "graded"
+        self.selected = grade.suggested_rating
+        self.query_one("#answer", Input).disabled = True
+        self.query_one("#result", Static).update(self._result_text(grade))
+        self._show_rating()
+        self.set_focus(None)
+
+    def _result_text(self, grade: Grade) -> Text:
+        label, style = VERDICT_STYLE[grade.verdict]
+        text = Text(label, style=style)
+        if grade.detail:
+            text.append(f"  {grade.detail}")
+        if grade.diff:
+            text.append("\n").append_text(diff_text(grade))
+        text.append("\nAnswer: ", style="bold").append(grade.expected)
+        prompt = self.session.current if self.session else None
+        if prompt is not None and prompt.explain:
+            text.append(f"\n{prompt.explain}", style="italic")
+        if self.view is not None and self.view.story:
+            text.append("\n\nStory: ", style="bold").append(self.view.story)
+        return text
+
+    def _show_rating(self) -> None:
+        text = Text("Rate: ")
+        for number, name in RATING_NAMES.items():
+            chosen = number == self.selected
+            text.append(f" {number} {name} ", style="reverse bold" if chosen else "")
+            text.append(" ")
+        text.append("  Enter accepts · u undoes the last rating", style="dim")
+        self.query_one("#rating", Static).update(text)
+
+    def action_rate(self, rating: int) -> None:
+        if self.phase != "graded" or self.session is None:
+            return
+        result = self.session.rate(rating)  # committed before anything else happens
+        if result.leech:
+            self.notify("This prompt has lapsed 8 times: the story is not working. Rewrite it "
+                        "on its card.", title="Leech", severity="warning")
+        self.next_prompt()
+
+    def action_accept(self) -> None:
+        if self.phase == "graded":
+            self.action_rate(self.selected)
+        elif self.phase == "done":
+            self.dismiss_screen()
+
+    def action_undo(self) -> None:
+        if self.session is None or self.phase == "loading":
+            return
+        prompt = self.session.undo()
+        if prompt is None:
+            self.notify("Nothing to undo in this session.")
+            return
+        self.query_one("#summary").display = False
+        self.query_one("#answer").display = True
+        self.notify(f"Undid the rating of {prompt.id}.")
+        self.next_prompt()
+
+    # -- the end ---------------------------------------------------------------------------
+
+    def action_finish(self) -> None:
+        if self.phase == "done":
+            self.dismiss_screen()
+        else:
+            self.show_summary(finished=False)
+
+    def show_summary(self, finished: bool) -> None:
+        self.phase = "done"
+        session = self.session
+        assert session is not None
+        summary = session.summary()
+        share = f" ({summary.right / summary.reviewed:.0%})" if summary.reviewed else ""
+        head = "All done for now." if finished else "Session ended."
+        lines = [head, f"Reviewed: {summary.reviewed}", f"Right: {summary.right}{share}",
+                 f"Time: {format_seconds(summary.seconds)}"]
+        if summary.remaining:
+            lines.append(f"Still waiting: {summary.remaining}")
+        lines.append("\nEscape or Enter to leave · u undoes the last rating")
+        self.query_one("#answer").display = False
+        self.query_one("#result", Static).update("")
+        self.query_one("#rating", Static).update("")
+        summary_box = self.query_one("#summary", Static)
+        summary_box.update("\n".join(lines))
+        summary_box.display = True
+        self.set_focus(None)
+
+    def dismiss_screen(self) -> None:
+        if len(self.app.screen_stack) > 2 or not isinstance(self.app, ReviewApp):
+            self.app.pop_screen()
+        else:
+            self.app.exit()
+
+
+class ReviewApp(App):
+    """`palace review`: the palace opened straight on a review sitting."""
+
+    TITLE = "DQN Palace"
+
+    def __init__(self, palace: Any, scope: str | None = None,
+                 new_limit: int | None = None) -> None:
+        super().__init__()
+        self.palace = palace
+        self.scope = scope
+        self.new_limit = new_limit
+
+    def on_mount(self) -> None:
+        self.push_screen(ReviewScreen(self.scope, new_limit=self.new_limit))

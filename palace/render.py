@@ -1,0 +1,116 @@
+"""Demo blocks → rich renderables, for `palace demo` (the terminal without the TUI).
+
+Text is rich Markdown, a Table a rich Table, an Image half-block cells (`palace.halfblock`),
+and a Series a small plotext chart (a plain table of values if plotext is missing).
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Iterable
+
+from rich.console import Console, Group, RenderableType
+from rich.markdown import Markdown
+from rich.table import Table as RichTable
+from rich.text import Text as RichText
+
+from palace.demos.blocks import Block, Image, Series, Table, Text
+
+PLOT_HEIGHT = 15  # rows of a Series chart: small enough for 24-row terminals
+IMAGE_ROWS = 24  # an image never takes more rows than one screen of an 80×24 terminal
+
+
+def render_block(block: Block, width: int = 80) -> RenderableType:
+    """One block as a rich renderable, at most `width` cells wide."""
+    if isinstance(block, Text):
+        return Markdown(block.markdown)
+    if isinstance(block, Table):
+        return _table(block)
+    if isinstance(block, Image):
+        return _image(block, width)
+    if isinstance(block, Series):
+        return _series(block, width)
+    raise TypeError(f"not a demo block: {type(block).__name__}")
+
+
+def render_blocks(blocks: Iterable[Block], width: int = 80) -> Group:
+    """All blocks of a demo, one under the other with a blank line between."""
+    parts: list[RenderableType] = []
+    for block in blocks:
+        if parts:
+            parts.append(RichText(""))
+        parts.append(render_block(block, width))
+    return Group(*parts)
+
+
+def render_to_text(blocks: Iterable[Block], width: int = 80, color: bool = False) -> str:
+    """The blocks as the terminal would print them (plain text unless `color`), for tests."""
+    console = Console(file=io.StringIO(), width=width, color_system="truecolor" if color else None,
+                      force_terminal=color, legacy_windows=False)
+    console.print(render_blocks(blocks, width))
+    return console.file.getvalue()  # type: ignore[attr-defined]
+
+
+def _table(block: Table) -> RichTable:
+    table = RichTable(title=block.title or None, title_justify="left", header_style="bold")
+    for column in block.columns:
+        table.add_column(str(column), overflow="fold")
+    for row in block.rows:
+        table.add_row(*(str(cell) for cell in row))
+    return table
+
+
+def _image(block: Image, width: int) -> RenderableType:
+    from palace.halfblock import HalfBlockImage
+
+    height, pixels_wide = block.pixels.shape[:2]
+    parts: list[RenderableType] = []
+    if block.title:
+        parts.append(RichText(block.title, style="bold"))
+    # A cell shows 1×2 pixels; shrink to fit both the width and IMAGE_ROWS, keeping the shape.
+    scale = min(1.0, width / pixels_wide, 2 * IMAGE_ROWS / height)
+    parts.append(HalfBlockImage(block.pixels, width=max(1, round(pixels_wide * scale))))
+    caption = f"{pixels_wide}×{height}" + (f" · {block.caption}" if block.caption else "")
+    parts.append(RichText(caption, style="dim"))
+    return Group(*parts)
+
+
+def _series(block: Series, width: int) -> RenderableType:
+    try:
+        import plotext
+    except ImportError:  # still readable without a chart
+        return _series_table(block)
+    plot = plotext
+    plot.clear_figure()
+    plot.plotsize(width, PLOT_HEIGHT)
+    plot.theme("clear")
+    for name, values in block.lines.items():
+        plot.plot(list(block.x), list(values), label=name, marker="braille")
+    for x, label in block.marks:
+        plot.vline(x)
+        plot.text(label, x, _top(block))
+    if block.title:
+        plot.title(block.title)
+    if block.x_label:
+        plot.xlabel(block.x_label)
+    if block.y_label:
+        plot.ylabel(block.y_label)
+    chart = plot.build()
+    plot.clear_figure()
+    return RichText.from_ansi(chart)
+
+
+def _top(block: Series) -> float:
+    values = [v for line in block.lines.values() for v in line]
+    return max(values) if values else 0.0
+
+
+def _series_table(block: Series) -> RichTable:
+    table = RichTable(title=block.title or None, title_justify="left")
+    table.add_column(block.x_label or "x")
+    for name in block.lines:
+        table.add_column(name)
+    step = max(1, len(block.x) // 12)
+    for i in range(0, len(block.x), step):
+        table.add_row(f"{block.x[i]:g}", *(f"{line[i]:.4g}" for line in block.lines.values()))
+    return table

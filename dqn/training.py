@@ -1,0 +1,314 @@
+"""A training run from a `Config`: env, replay buffer and agent, checkpoints `last`/`best`, resume.
+
+The agent only yields events; `TrainingSession` wraps `AgentDQN.train` and adds what a run on
+disk needs: it writes `last` (and, when small, the replay buffer) every `LAST_EVERY_S` seconds
+at an episode end, at the end and on request (Ctrl-C), and `best` whenever the mean return of
+the last `BEST_WINDOW` episodes beats the best so far (not before `checkpoint_min_episodes`).
+
+Choices, written down:
+- A stop in the middle of an episode (Ctrl-C, or a step budget spent) drops that episode: the
+  checkpoint counts finished episodes only, its steps and transitions are kept. The resumed run
+  starts a new episode.
+- The replay buffer is saved next to `last` as `replay-<step>.pt` when it takes at most
+  `MAX_SAVED_BUFFER_BYTES` (CartPole always; the article's 50,000 Pong states never: 2.8 GB).
+  Otherwise a resumed run refills it with `fill` (random play, `fill_percent` of it), as a
+  fresh run does.
+- RNG states (the agent's ε coin, the env and its action space) are saved with `last`, so a
+  CartPole run stopped at an episode end and resumed continues exactly as if never stopped.
+  ALE's emulator keeps a random state of its own, so a resumed Pong run is close, not equal.
+
+This module writes files but draws nothing; the CLI (`palace train`) shows the progress.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from dqn.agent import AgentDQN
+from dqn.checkpoint import CheckpointError, agent_from_payload, load_checkpoint, save_checkpoint
+from dqn.config import Config, ConfigError
+from dqn.envs import make_env
+from dqn.events import EpisodeEvent, StepEvent
+from dqn.replay import ReplayFileError, build_replay_buffer
+from dqn.seeding import set_config_seed
+
+LAST_EVERY_S = 30.0
+BEST_WINDOW = 10
+MAX_SAVED_BUFFER_BYTES = 256 * 2**20
+LAST, BEST = "last", "best"
+
+
+class FillEvent(NamedTuple):
+    """Progress of the random-play fill before training: `done` of `target` transitions."""
+
+    done: int
+    target: int
+
+
+class SaveEvent(NamedTuple):
+    """A checkpoint was written (`kind` is "last" or "best")."""
+
+    kind: str
+    path: Path
+    step: int
+    episode: int
+
+
+Event = StepEvent | EpisodeEvent | FillEvent | SaveEvent
+
+
+def buffer_bytes(replay_buffer: Any) -> int:
+    """Bytes the buffer's tensors take (both halves of a BinaryReplayBuffer)."""
+    parts = [replay_buffer]
+    if hasattr(replay_buffer, "win_replay_buffer"):
+        parts = [replay_buffer.win_replay_buffer, replay_buffer.other_replay_buffer]
+    total = 0
+    for part in parts:
+        for name in ("states", "actions", "rewards", "next_states", "done"):
+            tensor = getattr(part, name)
+            total += tensor.numel() * tensor.element_size()
+    return total
+
+
+def _rng_states(agent: AgentDQN, env: gym.Env) -> dict[str, Any]:
+    # Plain values only (ints, lists, dicts): weights_only loading accepts them.
+    version, internal, gauss = agent._rng.getstate()
+    return {
+        "agent": [version, list(internal), gauss],
+        "env": env.unwrapped.np_random.bit_generator.state,
+        "action_space": env.action_space.np_random.bit_generator.state,
+    }
+
+
+def _restore_rng_states(agent: AgentDQN, env: gym.Env, states: dict[str, Any]) -> None:
+    version, internal, gauss = states["agent"]
+    agent._rng.setstate((version, tuple(internal), gauss))
+    env.unwrapped.np_random.bit_generator.state = states["env"]
+    env.action_space.np_random.bit_generator.state = states["action_space"]
+    # The env's random stream is already where the stopped run left it: the agent must not
+    # reseed it at its first reset (it seeds every env it has not seen before).
+    agent._seeded_envs.add(env)
+
+
+@dataclass
+class TrainingSession:
+    """One run: its config, folder, env, replay buffer and agent, plus best-return tracking."""
+
+    config: Config
+    run_dir: Path
+    env: gym.Env
+    replay_buffer: Any
+    agent: AgentDQN
+    obs_shape: tuple[int, ...]
+    n_actions: int
+    best_mean_return: float = -float("inf")
+    recent_returns: deque[float] = field(default_factory=lambda: deque(maxlen=BEST_WINDOW))
+    finished_episodes: int = 0
+    needs_fill: bool = True
+    saved_buffer: bool = False
+    _last_saved_at: float = field(default_factory=time.monotonic)
+
+    # ---- checkpoints ----
+    def _extra(self) -> dict[str, Any]:
+        return {
+            "best_mean_return": self.best_mean_return,
+            "recent_returns": list(self.recent_returns),
+            "finished_episodes": self.finished_episodes,
+        }
+
+    def _save(self, kind: str, extra: dict[str, Any]) -> Path:
+        agent = self.agent
+        started = agent.episode
+        agent.episode = self.finished_episodes  # a half-played episode is not kept (see top)
+        try:
+            return save_checkpoint(self.run_dir / kind, agent, self.config, self.obs_shape,
+                                   self.n_actions, extra)
+        finally:
+            agent.episode = started
+
+    def save_last(self) -> SaveEvent:
+        """Write the replay buffer (when small) and then `last`, which names that buffer file."""
+        extra = self._extra()
+        extra["rng"] = _rng_states(self.agent, self.env)
+        old = sorted(self.run_dir.glob("replay-*.pt"))
+        if buffer_bytes(self.replay_buffer) <= MAX_SAVED_BUFFER_BYTES:
+            name = f"replay-{self.agent.step}.pt"
+            self.replay_buffer.save(self.run_dir / name)
+            extra["replay_file"] = name
+            self.saved_buffer = True
+        path = self._save(LAST, extra)
+        for stale in old:  # only now: until `last` names the new file, the old one is in use
+            if stale.name != extra.get("replay_file"):
+                stale.unlink(missing_ok=True)
+        self._last_saved_at = time.monotonic()
+        return SaveEvent(LAST, path, self.agent.step, self.finished_episodes)
+
+    def _maybe_best(self, total_reward: float) -> SaveEvent | None:
+        self.recent_returns.append(total_reward)
+        if self.finished_episodes < max(1, self.config.checkpoint_min_episodes):
+            return None
+        mean = float(np.mean(self.recent_returns))
+        if mean <= self.best_mean_return:
+            return None
+        self.best_mean_return = mean
+        path = self._save(BEST, {**self._extra(), "mean_return": mean, "window": BEST_WINDOW})
+        return SaveEvent(BEST, path, self.agent.step, self.finished_episodes)
+
+    # ---- the loop ----
+    def events(self, should_stop: Callable[[], bool] = lambda: False) -> Iterator[Event]:
+        """Fill if needed, then train to the config's budget, yielding every event.
+
+        `should_stop()` is asked after each step; when it says True the loop ends after
+        saving `last`. `last` is always written at the end.
+        """
+        if self.needs_fill and self.config.fill_percent > 0:
+            target = int(self.replay_buffer.size * self.config.fill_percent / 100)
+            yield FillEvent(0, target)
+            progress: list[int] = [0]
+
+            def on_fill(done: int, total: int) -> None:
+                progress[0] = done
+                if should_stop():
+                    raise _StopFill
+
+            try:
+                self.agent.fill(self.env, self.replay_buffer, self.config.fill_percent, on_fill)
+            except _StopFill:
+                yield self.save_last()
+                return
+            yield FillEvent(progress[0], target)
+        self.needs_fill = False
+        for event in self.agent.train(self.env, self.replay_buffer):
+            yield event
+            if isinstance(event, EpisodeEvent):
+                self.finished_episodes = event.episode
+                best = self._maybe_best(event.total_reward)
+                if best is not None:
+                    yield best
+                if time.monotonic() - self._last_saved_at >= LAST_EVERY_S:
+                    yield self.save_last()
+            if should_stop():
+                break
+        yield self.save_last()
+
+
+class _StopFill(Exception):
+    """Raised from the fill callback to end `fill` early on a stop request."""
+
+
+def _build(config: Config, run_dir: Path, device: str | torch.device | None) -> TrainingSession:
+    if config.network == "mlp":
+        # A small MLP gains nothing from intra-op threads, and on a busy 2-core CPU the
+        # threads' spinning made CartPole training ~20× slower (measured: 108 s vs 5.6 s).
+        torch.set_num_threads(1)
+    set_config_seed(config.seed)
+    env = make_env(config)
+    agent = AgentDQN.from_env(config, env, device)
+    try:
+        replay_buffer = build_replay_buffer(config, agent.obs_shape, agent.device,
+                                            agent.map_env2model)
+    except ValueError as exc:
+        env.close()
+        raise ConfigError(f"replay: {exc}") from None
+    return TrainingSession(config, Path(run_dir), env, replay_buffer, agent, agent.obs_shape,
+                           agent.n_actions)
+
+
+def new_session(config: Config, run_dir: str | os.PathLike[str],
+                device: str | torch.device | None = None) -> TrainingSession:
+    """A fresh run of `config` in `run_dir` (the folder must exist)."""
+    return _build(config, Path(run_dir), device)
+
+
+def resume_session(run_dir: str | os.PathLike[str], config: Config | None = None,
+                   device: str | torch.device | None = None) -> TrainingSession:
+    """The run in `run_dir`, continued from its `last` checkpoint.
+
+    `config` (e.g. with a new budget) replaces the checkpoint's; every field that shapes the
+    network must match, or loading the weights fails with a CheckpointError.
+    """
+    run_dir = Path(run_dir)
+    path = run_dir / LAST
+    payload = load_checkpoint(path)
+    if config is None:
+        _, config = agent_from_payload(payload, path, "cpu")
+    session = _build(config, run_dir, device)
+    try:
+        session.agent.load_state_dict(payload["agent"])
+    except (RuntimeError, KeyError, TypeError, ValueError) as exc:
+        session.env.close()
+        raise CheckpointError(f"{path}: weights do not fit the network ({exc})") from None
+    extra = payload.get("extra") or {}
+    session.finished_episodes = int(extra.get("finished_episodes", payload["episode"]))
+    session.best_mean_return = float(extra.get("best_mean_return", -float("inf")))
+    session.recent_returns.extend(float(r) for r in extra.get("recent_returns", []))
+    if extra.get("rng"):
+        _restore_rng_states(session.agent, session.env, extra["rng"])
+    replay_file = extra.get("replay_file")
+    if replay_file:
+        kind = type(session.replay_buffer)
+        try:
+            session.replay_buffer = kind.from_file(run_dir / replay_file, session.agent.device,
+                                                   session.agent.map_env2model)
+            session.needs_fill = False
+        except ReplayFileError:
+            session.needs_fill = True  # lost or damaged: refill with random play instead
+    return session
+
+
+class EvalResult(NamedTuple):
+    returns: list[float]
+    frames: list[np.ndarray]  # rgb frames of the first episode when recorded, else empty
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.returns))
+
+    @property
+    def std(self) -> float:
+        return float(np.std(self.returns))
+
+
+def evaluate(agent: AgentDQN, env: gym.Env, episodes: int = 10, epsilon: float = 0.0,
+             seed: int | None = None, record: bool = False) -> EvalResult:
+    """Play `episodes` episodes at ε (no learning); `record` keeps the first one's rgb frames.
+
+    `env` must be made with render_mode="rgb_array" to record.
+    """
+    returns: list[float] = []
+    frames: list[np.ndarray] = []
+    coin = random.Random(seed)
+    for index in range(episodes):
+        if index == 0 and seed is not None:
+            state, _ = env.reset(seed=seed)
+            env.action_space.seed(seed)
+        else:
+            state, _ = env.reset()
+        keep = record and index == 0
+        if keep:
+            frames.append(np.asarray(env.render()))
+        total = 0.0
+        while True:
+            if coin.random() < epsilon:
+                action = agent.map_env_action(int(env.action_space.sample()))
+            else:
+                action = agent.select_action(env, 0.0, state)
+            state, reward, terminated, truncated, _ = env.step(action)
+            total += float(reward)
+            if keep:
+                frames.append(np.asarray(env.render()))
+            if terminated or truncated:
+                break
+        returns.append(total)
+    return EvalResult(returns, frames)

@@ -1,0 +1,282 @@
+"""`palace train`: train a real DQN agent, with a progress bar, metrics, plots and checkpoints.
+
+Every argument is checked before torch is imported, so a typo costs nothing. The run folder gets:
+    config.json   every hyperparameter of the run (the preset + --seed + --set + budget)
+    metrics.csv   one row per finished episode (palace.runlog.FIELDS)
+    metrics.png   reward, loss and ε per episode, smoothed with a moving average
+    last          the newest checkpoint (rewritten about every 30 s, at the end and on Ctrl-C)
+    best          the checkpoint with the best mean return over the last 10 episodes
+    replay.pt     the replay buffer next to `last`, when it is small (see dqn.training)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from palace.errors import PalaceError
+
+if TYPE_CHECKING:
+    from dqn.config import Config
+
+HELP = "train a DQN agent (progress bar, metrics.csv, metrics.png, checkpoints last and best)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    # Values are taken as text and checked in `validate`, so that every refusal is one line
+    # ("palace: error: ...") rather than argparse's usage dump.
+    parser.add_argument("--preset", metavar="NAME",
+                        help="hyperparameter preset: seed (the article's Pong), nature (the "
+                        "paper's Pong pipeline) or cartpole (learns in minutes)")
+    parser.add_argument("--steps", metavar="N",
+                        help="train until the run has taken N agent steps in total")
+    parser.add_argument("--episodes", metavar="N",
+                        help="train until the run has finished N episodes in total "
+                        "(default: the preset's own budget)")
+    parser.add_argument("--run-dir", metavar="DIR",
+                        help="folder for config.json, metrics.csv, metrics.png and checkpoints "
+                        "(default: runs/<preset>-<timestamp> under the current directory)")
+    parser.add_argument("--seed", metavar="S", help="random seed (default: the preset's)")
+    parser.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                        dest="overrides",
+                        help="override one hyperparameter, e.g. --set gamma=0.95 (repeatable)")
+    parser.add_argument("--resume", metavar="DIR",
+                        help="continue the run in DIR from its `last` checkpoint: same config, "
+                        "step, episode, ε and optimizer state; --steps/--episodes then set a "
+                        "new total")
+    parser.add_argument("--device", metavar="DEV",
+                        help="torch device: auto, cpu, cuda, cuda:N or mps (default: the config's)")
+
+
+@dataclass(frozen=True)
+class TrainPlan:
+    """Everything `run` needs, all of it checked: nothing here needs torch."""
+
+    config: Config
+    run_dir: Path
+    resume: bool
+
+
+def _positive_int(flag: str, text: str) -> int:
+    try:
+        value = int(str(text).replace("_", ""))
+    except ValueError:
+        raise PalaceError(f"{flag}: expected a whole number, got {text!r}") from None
+    if value <= 0:
+        raise PalaceError(f"{flag}: must be at least 1, got {value}")
+    return value
+
+
+def _parse_overrides(pairs: list[str]) -> dict[str, str]:
+    overrides: dict[str, str] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise PalaceError(f"--set {pair!r}: expected KEY=VALUE, e.g. --set gamma=0.95")
+        overrides[key.strip()] = value.strip()
+    return overrides
+
+
+def _check_writable(run_dir: Path) -> None:
+    """Create the folder and prove a file can be written there, before any training."""
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        probe = run_dir / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise PalaceError(f"--run-dir {run_dir}: cannot write there ({exc.strerror or exc})") from None
+
+
+def _default_run_dir(preset: str) -> Path:
+    base = Path("runs") / f"{preset}-{time.strftime('%Y%m%d-%H%M%S')}"
+    candidate, n = base, 1
+    while candidate.exists():  # two runs started in the same second
+        n += 1
+        candidate = base.with_name(f"{base.name}-{n}")
+    return candidate
+
+
+def validate(args: argparse.Namespace) -> TrainPlan:
+    """Check the arguments and build the run's config; refuse with a PalaceError (one line)."""
+    from dqn.config import Config, ConfigError, get_preset
+
+    if args.steps is not None and args.episodes is not None:
+        raise PalaceError("give --steps or --episodes, not both")
+    budget: dict[str, Any] = {}
+    if args.steps is not None:
+        budget = {"total_steps": _positive_int("--steps", args.steps), "episodes": 0}
+    if args.episodes is not None:
+        budget = {"episodes": _positive_int("--episodes", args.episodes), "total_steps": 0}
+    device = {"device": args.device} if args.device else {}
+
+    if args.resume is not None:
+        for flag, value in (("--preset", args.preset), ("--seed", args.seed),
+                            ("--set", args.overrides), ("--run-dir", args.run_dir)):
+            if value:
+                raise PalaceError(f"{flag} cannot be combined with --resume: a resumed run keeps "
+                                  "its own config and folder")
+        run_dir = Path(args.resume)
+        if not run_dir.is_dir():
+            raise PalaceError(f"--resume {run_dir}: no such run folder")
+        if not (run_dir / "last").is_file():
+            raise PalaceError(f"--resume {run_dir}: no `last` checkpoint in it")
+        config_path = run_dir / "config.json"
+        try:
+            import json
+
+            config = Config.from_dict(json.loads(config_path.read_text(encoding="utf-8")))
+            config = config.with_overrides({**budget, **device})
+        except FileNotFoundError:
+            raise PalaceError(f"--resume {run_dir}: no config.json in it") from None
+        except (ValueError, ConfigError) as exc:  # JSONDecodeError is a ValueError
+            raise PalaceError(f"{config_path}: {exc}") from None
+        _check_writable(run_dir)
+        return TrainPlan(config=config, run_dir=run_dir, resume=True)
+
+    if not args.preset:
+        raise PalaceError("--preset is required (seed, nature or cartpole), or --resume DIR")
+    try:
+        config = get_preset(args.preset)
+        overrides = _parse_overrides(args.overrides)
+        if args.seed is not None:
+            overrides["seed"] = args.seed
+        config = config.with_overrides({**overrides, **budget, **device})
+    except ConfigError as exc:
+        raise PalaceError(f"{exc}") from None
+    run_dir = Path(args.run_dir) if args.run_dir else _default_run_dir(config.preset)
+    if (run_dir / "last").exists():
+        raise PalaceError(f"--run-dir {run_dir}: already holds a run; continue it with "
+                          f"--resume {run_dir} or pick another folder")
+    _check_writable(run_dir)
+    return TrainPlan(config=config, run_dir=run_dir, resume=False)
+
+
+class _StopRequest:
+    """Ctrl-C asks the loop to stop at the next step (so `last` is saved whole); a second
+    Ctrl-C raises KeyboardInterrupt at once."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+
+    def __enter__(self) -> _StopRequest:
+        self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __exit__(self, *exc: object) -> None:
+        signal.signal(signal.SIGINT, self._previous)
+
+    def __call__(self) -> bool:
+        return self.requested
+
+
+def _fmt(value: float | None, spec: str = ".4f") -> str:
+    return "–" if value is None else format(value, spec)
+
+
+def run(args: argparse.Namespace) -> int:
+    plan = validate(args)
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from dqn.checkpoint import CheckpointError
+    from dqn.config import ConfigError
+    from dqn.events import EpisodeEvent, StepEvent
+    from dqn.training import FillEvent, SaveEvent, new_session, resume_session
+    from palace.runlog import MetricsLog, plot_metrics
+
+    config, run_dir = plan.config, plan.run_dir
+    console = Console(stderr=True)
+    try:
+        if plan.resume:
+            session = resume_session(run_dir, config)
+        else:
+            session = new_session(config, run_dir)
+    except (CheckpointError, ConfigError) as exc:
+        raise PalaceError(str(exc)) from None
+    agent = session.agent
+    (run_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=2) + "\n",
+                                         encoding="utf-8")
+    by_steps = config.total_steps > 0
+    total = config.total_steps if by_steps else config.episodes
+    unit = "steps" if by_steps else "episodes"
+    done_so_far = agent.step if by_steps else session.finished_episodes
+    verb = "resuming" if plan.resume else "training"
+    print(f"{verb} {config.preset} in {run_dir} on {agent.device}: {done_so_far}/{total} {unit}"
+          f" done, ε {agent.epsilon:.3f}", flush=True)
+
+    metrics_path, png_path = run_dir / "metrics.csv", run_dir / "metrics.png"
+    progress = Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("ε {task.fields[eps]} · reward {task.fields[reward]} · loss "
+                   "{task.fields[loss]} · frames {task.fields[frames]} · {task.fields[sps]} steps/s"),
+        TimeElapsedColumn(), console=console, transient=False,
+    )
+    fields = {"eps": f"{agent.epsilon:.3f}", "reward": "–", "loss": "–", "frames": agent.frames,
+              "sps": "–"}
+    started = time.monotonic()
+    speed_mark = (started, agent.step)
+    best_saves = 0
+    with _StopRequest() as stop, MetricsLog(metrics_path, keep_episodes=session.finished_episodes
+                                            if plan.resume else 0) as log, progress:
+        task = progress.add_task(unit, total=total, completed=done_so_far, **fields)
+        fill_task = None
+        for event in session.events(stop):
+            if isinstance(event, StepEvent):
+                if event.loss is not None:
+                    fields["loss"] = _fmt(event.loss)
+                if event.step % 25 == 0:  # the bar redraws ~10×/s anyway; spare the updates
+                    now = time.monotonic()
+                    if now - speed_mark[0] >= 1.0:
+                        fields["sps"] = f"{(event.step - speed_mark[1]) / (now - speed_mark[0]):.0f}"
+                        speed_mark = (now, event.step)
+                    fields.update(eps=f"{event.epsilon:.3f}", frames=event.frames)
+                    progress.update(task, completed=event.step if by_steps else None, **fields)
+            elif isinstance(event, EpisodeEvent):
+                log.write(event, time.monotonic() - started)
+                fields.update(reward=_fmt(event.total_reward, ".1f"), eps=f"{event.epsilon:.3f}",
+                              frames=event.frames)
+                progress.update(task, completed=event.step if by_steps else event.episode,
+                                **fields)
+            elif isinstance(event, FillEvent):
+                if fill_task is None:
+                    fill_task = progress.add_task("fill", total=event.target, **fields)
+                progress.update(fill_task, completed=event.done)
+            elif isinstance(event, SaveEvent):
+                best_saves += event.kind == "best"
+                if event.kind == "last" and metrics_path.stat().st_size > 0:
+                    _plot(plot_metrics, metrics_path, png_path, config.preset)
+    _plot(plot_metrics, metrics_path, png_path, config.preset)
+    session.env.close()
+    elapsed = time.monotonic() - started
+    best = (f"best mean return {session.best_mean_return:.1f} (last {len(session.recent_returns)}"
+            f" episodes) in {run_dir / 'best'}" if best_saves or (run_dir / "best").exists()
+            else f"no `best` yet (written from episode {config.checkpoint_min_episodes})")
+    print(f"{agent.step} steps, {session.finished_episodes} episodes, {elapsed:.1f} s; {best}",
+          flush=True)
+    if stop.requested:
+        print(f"stopped by Ctrl-C; saved {run_dir / 'last'}. Continue with: "
+              f"palace train --resume {run_dir}", flush=True)
+        return 130
+    print(f"saved {run_dir / 'last'}, {metrics_path.name}, {png_path.name}", flush=True)
+    return 0
+
+
+def _plot(plot_metrics: Any, csv_path: Path, png_path: Path, title: str) -> None:
+    # No episode finished yet (a tiny --steps budget): there is nothing to draw.
+    with open(csv_path, encoding="utf-8") as f:
+        if sum(1 for _ in f) < 2:
+            return
+    plot_metrics(csv_path, png_path, title=f"palace train: {title}")

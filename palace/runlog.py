@@ -1,0 +1,164 @@
+"""A training run's record on disk: `metrics.csv` (one row per episode) and its PNG plot.
+
+The agent only yields events; this module turns the per-episode ones into a CSV that survives a
+crash (one flushed row per episode) and draws reward, loss and ε curves smoothed with a moving
+average, the way the article smooths its reward curve with `np.convolve`.
+
+matplotlib is imported only inside `plot_metrics`, and never through pyplot: the figure is drawn
+on an Agg canvas of its own, so no global backend is switched and no window can open.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+FIELDS: tuple[str, ...] = (
+    "episode",
+    "step",
+    "frames",
+    "total_reward",
+    "mean_loss",
+    "epsilon",
+    "length",
+    "wall_time",
+)
+
+
+class MetricsLog:
+    """Appends one CSV row per finished episode, flushed at once so a crash loses nothing.
+
+    `keep_episodes` is for resume: rows of episodes after the checkpoint being resumed (written
+    before a crash that the checkpoint never saw) are dropped, so the CSV and the agent agree.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], keep_episodes: int | None = None) -> None:
+        self.path = Path(path)
+        kept: list[dict[str, str]] = []
+        if keep_episodes is not None and self.path.exists():
+            kept = [row for row in _read_rows(self.path) if int(row["episode"]) <= keep_episodes]
+        self.wall_offset = float(kept[-1]["wall_time"]) if kept else 0.0
+        self._file = open(self.path, "w", newline="", encoding="utf-8")  # noqa: SIM115
+        self._writer = csv.DictWriter(self._file, fieldnames=FIELDS)
+        self._writer.writeheader()
+        self._writer.writerows(kept)
+        self._file.flush()
+
+    def write(self, event: Any, wall_time: float) -> None:
+        """Write one `EpisodeEvent`; `wall_time` is seconds since this process started training."""
+        self._writer.writerow(
+            {
+                "episode": event.episode,
+                "step": event.step,
+                "frames": event.frames,
+                "total_reward": f"{event.total_reward:.6g}",
+                "mean_loss": "" if event.mean_loss is None else f"{event.mean_loss:.6g}",
+                "epsilon": f"{event.epsilon:.6g}",
+                "length": event.length,
+                "wall_time": f"{self.wall_offset + wall_time:.3f}",
+            }
+        )
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> MetricsLog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _read_rows(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        if reader.fieldnames is None or tuple(reader.fieldnames) != FIELDS:
+            raise ValueError(f"{path}: not a metrics.csv (header {reader.fieldnames})")
+        return list(reader)
+
+
+def read_metrics(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """The CSV as one float array per column (an empty mean_loss becomes NaN)."""
+    rows = _read_rows(Path(path))
+    return {
+        name: np.array([float(row[name]) if row[name] != "" else math.nan for row in rows])
+        for name in FIELDS
+    }
+
+
+def moving_average(values: Sequence[float] | np.ndarray, window: int) -> np.ndarray:
+    """Mean over a sliding window of `window` values (NaNs ignored); len − window + 1 points.
+
+    `np.convolve` with a box of ones, as the article does; NaNs (episodes with no update) are
+    counted out of both the sum and the divisor instead of poisoning the whole window.
+    """
+    data = np.asarray(values, dtype=float)
+    window = max(1, min(int(window), len(data)))
+    if len(data) == 0:
+        return data
+    valid = ~np.isnan(data)
+    box = np.ones(window)
+    sums = np.convolve(np.where(valid, data, 0.0), box, mode="valid")
+    counts = np.convolve(valid.astype(float), box, mode="valid")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+
+
+def smoothing_window(n_episodes: int) -> int:
+    """A window that smooths without flattening: about 5 % of the episodes, 1..100."""
+    return max(1, min(100, n_episodes // 20))
+
+
+def plot_metrics(
+    csv_path: str | os.PathLike[str],
+    png_path: str | os.PathLike[str],
+    window: int | None = None,
+    title: str = "",
+) -> Path:
+    """Draw reward, loss and ε per episode (raw, faint, plus the moving average) into a PNG.
+
+    The PNG is written to a temporary file and renamed, so a reader never sees half an image.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    metrics = read_metrics(csv_path)
+    episodes = metrics["episode"]
+    window = smoothing_window(len(episodes)) if window is None else window
+    window = max(1, min(window, len(episodes)))
+    fig = Figure(figsize=(15, 4.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, 3)
+    panels = (
+        ("total_reward", "total reward per episode", "tab:green"),
+        ("mean_loss", "mean loss per episode", "tab:red"),
+        ("epsilon", "ε after the episode", "tab:blue"),
+    )
+    for ax, (column, label, colour) in zip(axes, panels, strict=True):
+        values = metrics[column]
+        ax.set_title(label)
+        ax.set_xlabel("episode")
+        ax.grid(alpha=0.3)
+        if len(values) == 0:
+            continue
+        ax.plot(episodes, values, color=colour, alpha=0.25, linewidth=0.8)
+        smooth = moving_average(values, window)
+        if len(smooth):
+            # The k-th smoothed point averages episodes k .. k+window-1: plot it at the last.
+            ax.plot(episodes[window - 1 :], smooth, color=colour, linewidth=1.8,
+                    label=f"moving average ({window})")
+            ax.legend(loc="best", fontsize="small")
+    if title:
+        fig.suptitle(title)
+    png_path = Path(png_path)
+    tmp = png_path.with_name(f".{png_path.name}.tmp")
+    fig.savefig(tmp, format="png", dpi=80)
+    os.replace(tmp, png_path)
+    return png_path

@@ -295,9 +295,11 @@ class _Checker:
                        question="", compute=ref)
         try:
             value = compute_prediction(probe)
+        except PalaceError as exc:  # it does not resolve: the message names prompt and ref
+            self.add(shown, at("compute"), str(exc))
+            return
         except Exception as exc:
-            message = str(exc) if isinstance(exc, PalaceError) else f"{type(exc).__name__}: {exc}"
-            self.add(shown, at("compute"), f"{where}: compute {ref} failed: {message}")
+            self.add(shown, at("compute"), f"{where}: compute {ref} failed: {type(exc).__name__}: {exc}")
             return
         if value is None:
             self.add(shown, at("compute"), f"{where}: compute {ref} returned no value")

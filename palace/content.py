@@ -249,22 +249,22 @@ def fill_placeholders(text: str) -> str:
 # ---------------------------------------------------------------- live code
 
 
-def resolve_ref(ref: str) -> Any:
+def resolve_ref(ref: str, what: str = "code reference") -> Any:
     """The object behind "module:qualname" (e.g. "dqn.agent:AgentDQN._train_q_online")."""
     module_name, sep, qualname = ref.partition(":")
     if not sep or not module_name or not qualname:
-        raise PalaceError(f"code reference {ref!r} is not of the form 'module:qualname'")
+        raise PalaceError(f"{what} {ref!r} is not of the form 'module:qualname'")
     try:
         obj: Any = importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
-        raise PalaceError(f"code reference {ref!r}: no module {exc.name!r}") from None
+        raise PalaceError(f"{what} {ref!r}: no module {exc.name!r}") from None
     for part in qualname.split("."):
         owner = obj
         # Look in the class __dict__ first so properties and staticmethods keep their source.
         raw = vars(owner).get(part) if isinstance(owner, type) else None
         if raw is None:
             if not hasattr(owner, part):
-                raise PalaceError(f"code reference {ref!r}: {getattr(owner, '__name__', owner)!s} "
+                raise PalaceError(f"{what} {ref!r}: {getattr(owner, '__name__', owner)!s} "
                                   f"has no attribute {part!r}")
             raw = getattr(owner, part)
         obj = raw
@@ -321,7 +321,7 @@ def compute_prediction(prompt: Prompt) -> Any:
     """Run a `predict` prompt's function (no arguments) and return the value to predict."""
     if not prompt.compute:
         raise PalaceError(f"prompt {prompt.id}: no compute reference")
-    func = resolve_ref(prompt.compute)
+    func = resolve_ref(prompt.compute, what=f"prompt {prompt.id}: compute")
     if not callable(func):
         raise PalaceError(f"prompt {prompt.id}: {prompt.compute} is not callable")
     return func()

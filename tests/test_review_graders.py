@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import pytest
+from test_review_fixtures import make_palace
 
 from palace.major import word_to_number
 from palace.review import graders
 from palace.review.graders import grade
-from test_review_fixtures import make_palace
 
 HOSTILE = [
     "", "   \t\n ", "x" * 10_000, "\x00\x01\x1b[2J\x7f", "🤖🐟🔥" * 50, "שלום עולם",
@@ -162,3 +162,13 @@ def test_clean_drops_controls_and_bidi_marks_and_caps_length():
     assert graders.clean("a\x00b\u202ec") == "abc"
     assert len(graders.clean("x" * 10_000)) == graders.MAX_ANSWER_CHARS
     assert graders.clean(None) == ""
+
+
+def test_order_items_that_contain_commas_and_arrows():
+    items = ["Skip frames (repeat the action, keep the 5th)", "Grayscale (mean over colour)",
+             "q_online(states) → [B, 3]", "Stack four frames, with torch.cat"]
+    assert graders.grade_order(items, ", ".join(items)).right
+    assert graders.grade_order(items, "\n".join(items)).right
+    assert graders.grade_order(items, "skip; grayscale; q_online; stack").right
+    swapped = "skip; grayscale; stack; q_online"
+    assert graders.grade_order(items, swapped).verdict == "close"

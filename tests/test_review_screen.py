@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from test_review_fixtures import make_palace
+
 from palace.review import scheduler, store
 from palace.screens.review import ReviewApp, ReviewScreen
-from test_review_fixtures import make_palace
 
 
 def _reviews() -> list[tuple[str, int, str]]:

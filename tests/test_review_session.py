@@ -5,11 +5,11 @@ from __future__ import annotations
 from datetime import timedelta
 
 import pytest
+from test_review_fixtures import make_palace
 
 from palace.errors import PalaceError
 from palace.review import scheduler, store
 from palace.review.session import ReviewSession, build_queue, prepare
-from test_review_fixtures import make_palace
 
 
 @pytest.fixture

@@ -210,7 +210,36 @@ def grade_choice(options: Sequence[str], answer: str, given: str) -> Grade:
     return Grade("wrong", shown)
 
 
-_ORDER_SPLIT = re.compile(r"\s*(?:,|;|\n|->|→|>|\|)\s*")
+# Separators a learner may type between item names, strongest first: items themselves may
+# contain commas or arrows, so only the strongest one present splits.
+_ORDER_SEPARATORS = ("\n", ";", "|", "→", "->", ">", ",")
+
+
+def _name_score(part: str, name: str) -> float:
+    """How well a typed part names an item: similar text, or its words all in the item."""
+    words = part.split()
+    cover = sum(1 for w in words if w in name.split()) / len(words) if words else 0.0
+    return max(similarity(part, name), cover * 0.95)
+
+
+def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
+    names = [normalise_text(item) for item in items]
+    text = normalise_text(typed)
+    # Every item written out in full: the order is where each one appears.
+    positions = [text.find(name) if name else -1 for name in names]
+    if names and all(p >= 0 for p in positions) and len(set(positions)) == len(names):
+        return sorted(range(len(names)), key=positions.__getitem__)
+    separator = next((sep for sep in _ORDER_SEPARATORS if sep in typed), None)
+    parts = typed.split(separator) if separator else [typed]
+    sequence: list[int | None] = []
+    for part in parts[: len(names) * 2]:
+        part_text = normalise_text(part)
+        if not part_text or not names:
+            continue
+        scores = [_name_score(part_text, name) for name in names]
+        best = max(range(len(names)), key=scores.__getitem__)
+        sequence.append(best if scores[best] >= 0.6 else None)
+    return sequence
 
 
 def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | None = None) -> Grade:
@@ -234,14 +263,7 @@ def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | N
             k = int(tok) - 1 if len(tok) < 6 else -1
             sequence.append(shown_order[k] if 0 <= k < n else None)
     else:
-        names = [normalise_text(item) for item in items]
-        for part in _ORDER_SPLIT.split(typed)[: n * 2]:
-            text = normalise_text(part)
-            if not text:
-                continue
-            scores = [similarity(text, name) for name in names]
-            best = max(range(n), key=scores.__getitem__) if n else 0
-            sequence.append(best if n and scores[best] >= 0.6 else None)
+        sequence = _items_by_name(typed, items)
     in_place = sum(1 for i, item in enumerate(sequence[:n]) if item == i)
     credit = in_place / n if n else 0.0
     detail = f"{in_place} of {n} in place"

@@ -148,12 +148,13 @@ def render_text(stats: Stats, weeks: int = HEATMAP_WEEKS) -> str:
     for i, count in enumerate(stats.forecast):
         day = stats.today + timedelta(days=i)
         label = "today" if i == 0 else day.strftime("%a %d %b")
-        out.append(f"  {label:<10} {count:>4} {bar(count / peak, 40)}")
+        out.append(f"  {label:<10} {count:>4} {'█' * round(40 * count / peak)}")
     out += ["", f"Reviews per day, last {weeks} weeks ({stats.total_reviews} in all):"]
     grid = heatmap_grid(stats, weeks)
     peak_day = max(stats.reviews_per_day.values(), default=0)
     for weekday, row in enumerate(grid):
-        cells = "".join(" " if cell is None else HEAT[heat_level(cell[1], peak_day)] for cell in row)
+        cells = "".join(" " if cell is None else (HEAT[heat_level(cell[1], peak_day)]
+                                                  if cell[1] else "·") for cell in row)
         out.append(f"  {'MTWTFSS'[weekday]} {cells}")
     out.append(f"    less {HEAT[1:]} more (busiest day: {peak_day})")
     out.append("")

@@ -24,6 +24,14 @@ from palace.review.graders import Grade
 from palace.review.scheduler import RATING_NAMES
 from palace.review.session import PromptView, ReviewSession, prepare
 
+PLACEHOLDERS = {
+    "recall": "type your answer, Enter to check",
+    "choice": "the letter (a, b, …) or the option's text",
+    "order": "the numbers in the right order, e.g. 3 1 2 (or the names)",
+    "cloze": "the hidden piece of code",
+    "predict": "the value or shape, e.g. 0.5 or (6, 3)",
+    "peg": "a peg word, or the number",
+}
 VERDICT_STYLE = {"right": ("✓ right", "bold green"), "close": ("≈ close", "bold yellow"),
                  "wrong": ("✗ wrong", "bold red")}
 
@@ -120,6 +128,7 @@ class ReviewScreen(Screen):
         answer = self.query_one("#answer", Input)
         answer.value = ""
         answer.disabled = True
+        answer.placeholder = PLACEHOLDERS.get(prompt.kind, PLACEHOLDERS["recall"])
         self.query_one("#result", Static).update("")
         self.query_one("#rating", Static).update("")
         done, left = len(session.rated), len(session.queue)

@@ -27,6 +27,11 @@ ROOMS = [
 DEMO_MODULE = __name__  # the demos below register as f"{DEMO_MODULE}:name"
 
 
+def discount(reward: float, gamma: float = 0.99) -> float:
+    """A fixed function for the card snapshot's live code (dqn/ code keeps changing)."""
+    return gamma * reward
+
+
 @demo("Epsilon after some episodes")
 def epsilon_demo(
     episodes: Annotated[int, Range(0, 1000)] = 10,
@@ -108,6 +113,7 @@ def write_palace(root: Path) -> Path:
             f'intro = "Room {number} of the route: what happens to one transition here."',
             "",
             _card(room_id, "first", f"Lantern {number}", f"Idea {number}a", first_demo,
+                  f"{DEMO_MODULE}:discount" if room_id == "stone" else
                   "dqn.schedules:exponential_epsilon"),
             _card(room_id, "second", f"Mirror {number}", f"Idea {number}b", second_demo, None),
         ])

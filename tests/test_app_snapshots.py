@@ -1,0 +1,43 @@
+"""Snapshots of the map, a room and a card (fixed size, the tiny fixed palace, a fresh home).
+
+Update after an intended change of the look: `pytest tests/test_app_snapshots.py --snapshot-update`
+and look at the report before committing.
+"""
+
+from __future__ import annotations
+
+import pytest
+from test_app_support import tiny_palace
+
+from palace.app import PalaceApp
+
+
+@pytest.fixture
+def app(tmp_path) -> PalaceApp:
+    return PalaceApp(tiny_palace(tmp_path))
+
+
+async def _settle(pilot) -> None:
+    # progress, live source: wait until every worker has drawn its result
+    await pilot.app.workers.wait_for_complete()
+    await pilot.pause()
+    await pilot.app.workers.wait_for_complete()
+    await pilot.pause()
+
+
+def test_map_snapshot(app, snap_compare):
+    assert snap_compare(app, terminal_size=(80, 24), run_before=_settle)
+
+
+def test_room_snapshot(app, snap_compare):
+    assert snap_compare(app, press=["3"], terminal_size=(80, 24), run_before=_settle)
+
+
+def test_card_snapshot_with_live_code(app, snap_compare):
+    async def open_card(pilot) -> None:
+        pilot.app.open_card("stone.first")
+        await _settle(pilot)
+        await pilot.press("end")  # scroll to the live code and the prompts
+        await _settle(pilot)
+
+    assert snap_compare(app, terminal_size=(100, 32), run_before=open_card)

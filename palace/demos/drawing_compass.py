@@ -1,0 +1,297 @@
+"""Drawing Compass demos: the real Nature CNN (`dqn.network.Network`) and the agent's twin networks.
+
+The batches are real Pong states: a small pool of transitions played once through the article's
+wrapper (`dqn.preprocessing.PreprocessingWrapper`) and kept for every later run. Networks are
+built fresh inside `torch.random.fork_rng`, so a demo's `seed` reproduces its numbers without
+touching the app's global random state. torch is imported inside the functions only.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from palace.demos.base import Choice, Range, demo
+from palace.demos.blocks import Block, Table, Text
+from palace.demos.drawing_table import one_torch_thread, wrapper
+
+POOL_SIZE = 48  # transitions in the shared pool (48 agent steps ≈ 1,000 emulator frames)
+ACTION_NAMES = ("NOOP", "DOWN", "UP")
+
+_pool: list[tuple[Any, int, float, Any, bool]] | None = None
+
+
+def transition_pool() -> list[tuple[Any, int, float, Any, bool]]:
+    """(state, env action, reward, next_state, done) from real Pong play, made once.
+
+    Call under `one_torch_thread()` (it plays the shared emulator).
+    """
+    global _pool
+    if _pool is None:
+        import random
+
+        from dqn.actions import MODEL_ACTIONS
+
+        picker = random.Random(7)  # a fixed little game: the pool is the same in every session
+        prep = wrapper()
+        state, _ = prep.reset()
+        pool = []
+        for _ in range(POOL_SIZE):
+            action = picker.choice(MODEL_ACTIONS)
+            next_state, reward, terminated, truncated, _ = prep.step(action)
+            pool.append((state, action, reward, next_state, terminated or truncated))
+            state = next_state
+        _pool = pool
+    return _pool
+
+
+def state_batch(batch: int, seed: int) -> Any:
+    """`batch` distinct pool states, [batch, 4, 84, 84] float in [0, 1], as the network wants them."""
+    import torch
+
+    pool = transition_pool()
+    picks = torch.randperm(len(pool), generator=torch.Generator().manual_seed(seed))[:batch]
+    states = torch.stack([pool[int(i)][0] for i in picks])  # uint8 [B, 4, 84, 84]
+    return states.float().div_(255.0)
+
+
+def seeded_network(seed: int, actions: int = 3) -> Any:
+    import torch
+
+    from dqn.network import Network
+
+    with torch.random.fork_rng():
+        torch.manual_seed(seed)
+        return Network(input_size=4, actions=actions)
+
+
+def _shape(t: Any) -> str:
+    return "[" + ", ".join(str(d) for d in t.shape) + "]"
+
+
+def _layer_rows(model: Any, x: Any) -> tuple[list[list[Any]], int, int]:
+    """One row per layer (name, kind, output shape, parameters, multiply-adds) from a real forward."""
+    import torch
+    from torch import nn
+
+    rows: list[list[Any]] = []
+    totals = {"params": 0, "macs": 0}
+
+    def record(name: str) -> Any:
+        def hook(module: nn.Module, inputs: tuple[Any, ...], output: Any) -> None:
+            params = sum(p.numel() for p in module.parameters(recurse=False))
+            if isinstance(module, nn.Conv2d):
+                kh, kw = module.kernel_size
+                macs = output[0].numel() * module.in_channels * kh * kw
+                kind = f"Conv2d {module.out_channels}·{kh}×{kw}/{module.stride[0]}"
+            elif isinstance(module, nn.Linear):
+                macs = module.in_features * module.out_features
+                kind = f"Linear {module.in_features:,} → {module.out_features:,}"
+            else:
+                macs = 0
+                kind = type(module).__name__
+            totals["params"] += params
+            totals["macs"] += macs
+            rows.append([name, kind, _shape(output), f"{params:,}", f"{macs:,}" if macs else "—"])
+        return hook
+
+    handles = [m.register_forward_hook(record(n)) for n, m in model.named_children()]
+    try:
+        with torch.no_grad():
+            model(x)
+    finally:
+        for h in handles:
+            h.remove()
+    return rows, totals["params"], totals["macs"]
+
+
+def old_network(device: str) -> Any:
+    """The article's first attempt (128·7×7, 64·5×5, 32·3×3, all stride 1), for comparison."""
+    import torch
+    from torch import nn
+
+    # Built directly on `device`: on "meta" no weight memory is ever allocated.
+    with torch.device(device):
+        convs = nn.Sequential(nn.Conv2d(4, 128, 7), nn.ReLU(), nn.Conv2d(128, 64, 5), nn.ReLU(),
+                              nn.Conv2d(64, 32, 3), nn.ReLU(), nn.Flatten())
+        flat = convs(torch.zeros(1, 4, 84, 84)).shape[1]
+        return nn.Sequential(*convs, nn.Linear(flat, 512), nn.ReLU(), nn.Linear(512, 3))
+
+
+@demo("The network layer by layer: shapes, parameters, work")
+def layer_shapes(
+    batch: Annotated[int, Range(1, 32)] = 1,
+    architecture: Annotated[str, Choice("nature", "article-old")] = "nature",
+) -> list[Block]:
+    """Pushes a batch of real Pong states through the real Network and records every layer.
+
+    "article-old" is the slow first design of the article; it is measured on torch's `meta`
+    device (shapes only, no memory), because its first dense layer alone has 85 million weights.
+    """
+    import torch
+
+    with one_torch_thread():
+        if architecture == "nature":
+            model = seeded_network(0)
+            x = state_batch(batch, 0)
+            rows, params, macs = _layer_rows(model, x)
+        else:
+            model = old_network("meta")
+            rows, params, macs = _layer_rows(model, torch.zeros(batch, 4, 84, 84, device="meta"))
+    return [
+        Table(["layer", "kind", "output shape", "parameters", "multiply-adds per state"], rows,
+              title=f"{architecture}: input [{batch}, 4, 84, 84]"),
+        Text(f"**{params:,} parameters** in total, **{macs / 1e6:,.1f} million multiply-adds** per state. "
+             + ("The convolutions shrink 84 → 20 → 9 → 7, so the flatten hands 64·7·7 = 3,136 numbers to the "
+                "dense layer of 512, and the last layer has one raw output per action (no activation)."
+                if architecture == "nature" else
+                "With stride 1 the feature maps stay large (78 → 74 → 72), so the flatten hands 32·72·72 = "
+                "165,888 numbers to the dense layer: far more work per state than the Nature network, "
+                "which is why this design converged so slowly.")),
+    ]
+
+
+@demo("max and argmax with and without dim, on real Q-values")
+def max_argmax_dims(
+    batch: Annotated[int, Range(2, 16)] = 6,
+    seed: Annotated[int, Range(0, 10_000)] = 0,
+) -> list[Block]:
+    """Q-values of an untrained Network for `batch` real Pong states, reduced three ways."""
+    with one_torch_thread():
+        q = seeded_network(seed)(state_batch(batch, seed)).detach()
+    rows = [[f"state {i}", *[f"{v:+.4f}" for v in q[i].tolist()]] for i in range(batch)]
+    flat = int(q.argmax())
+    per_state = q.max(dim=1)
+    per_action = q.max(dim=0)
+    return [
+        Table(["", *ACTION_NAMES], rows, title=f"q = Network(states): shape {_shape(q)} = [batch, actions]"),
+        Table(["call", "result", "shape"], [
+            ["q.max()", f"{float(q.max()):+.4f}", _shape(q.max())],
+            ["q.argmax()", f"{flat} (flat index: state {flat // q.shape[1]}, action {flat % q.shape[1]})",
+             _shape(q.argmax())],
+            ["q.max(dim=0).values", ", ".join(f"{v:+.4f}" for v in per_action.values.tolist()),
+             _shape(per_action.values)],
+            ["q.argmax(dim=0)", ", ".join(str(i) for i in per_action.indices.tolist()) + "  (best state per action)",
+             _shape(per_action.indices)],
+            ["q.max(dim=1).values", ", ".join(f"{v:+.4f}" for v in per_state.values.tolist()),
+             _shape(per_state.values)],
+            ["q.argmax(dim=1)", ", ".join(ACTION_NAMES[i] for i in per_state.indices.tolist()),
+             _shape(per_state.indices)],
+        ], title="Three reductions"),
+        Text("Without `dim` you get one number for the whole table. `dim=0` collapses the rows: for each "
+             "action, the best state. `dim=1` collapses the columns: for each state, its best action "
+             "(argmax, what the agent plays) and that action's value (max, what the Bellman target uses). "
+             "DQN always wants one answer per state, so it reduces with `dim=1`."),
+    ]
+
+
+@demo("gather picks each state's Q-value of the action taken")
+def gather_actions(
+    batch: Annotated[int, Range(2, 16)] = 6,
+    seed: Annotated[int, Range(0, 10_000)] = 0,
+) -> list[Block]:
+    """`q.gather(1, actions.unsqueeze(1))` next to plain indexing `q[arange(B), actions]`."""
+    import torch
+
+    with one_torch_thread():
+        q = seeded_network(seed)(state_batch(batch, seed)).detach()
+        actions = torch.randint(0, q.shape[1], (batch,), generator=torch.Generator().manual_seed(seed))
+        index = actions.unsqueeze(1)
+        gathered = q.gather(dim=1, index=index)
+        indexed = q[torch.arange(batch), actions]
+    rows = [[f"state {i}", "  ".join(f"{v:+.4f}" for v in q[i].tolist()), f"{int(a)} {ACTION_NAMES[int(a)]}",
+             f"{float(g):+.4f}", f"{float(x):+.4f}"]
+            for i, (a, g, x) in enumerate(zip(actions, gathered[:, 0], indexed, strict=True))]
+    same = bool(torch.equal(gathered.squeeze(1), indexed))
+    return [
+        Table(["", "Q-values (NOOP DOWN UP)", "action taken", "gather", "indexing"], rows,
+              title="Q(s, a) for the action actually taken"),
+        Table(["tensor", "shape"], [
+            ["q", _shape(q)], ["actions", _shape(actions)], ["actions.unsqueeze(1)", _shape(index)],
+            ["q.gather(dim=1, index=actions.unsqueeze(1))", _shape(gathered)],
+            ["… .squeeze(1)", _shape(gathered.squeeze(1))], ["q[torch.arange(B), actions]", _shape(indexed)],
+        ], title="Shapes"),
+        Text(f"gather and indexing agree: **{same}**. gather needs an index with as many dimensions as q, "
+             "hence `unsqueeze(1)`: [B] → [B, 1]; in each row it picks the column the index names."),
+    ]
+
+
+def fresh_agent(learning_rate: float, batch: int, seed: int) -> tuple[Any, Any]:
+    """A real AgentDQN of the seed preset and a ReplayBuffer holding the real transition pool.
+
+    Call under `one_torch_thread()`.
+    """
+    import torch
+
+    from dqn.actions import map_env2model
+    from dqn.agent import AgentDQN
+    from dqn.config import get_preset
+    from dqn.replay import Experience, ReplayBuffer
+
+    config = get_preset("seed").with_overrides({"learning_rate": str(learning_rate), "seed": str(seed)})
+    with torch.random.fork_rng():
+        torch.manual_seed(seed)
+        agent = AgentDQN(config, (4, 84, 84), 3, device="cpu")
+    buffer = ReplayBuffer(POOL_SIZE, (4, 84, 84), batch, "cpu", map_env2model, seed=seed)
+    for transition in transition_pool():
+        buffer.store(Experience(*transition))
+    return agent, buffer
+
+
+def weight_gap(agent: Any) -> float:
+    """The largest absolute difference between any q_online weight and its q_target twin."""
+    import torch
+
+    with torch.no_grad():
+        return max(float((a - b).abs().max())
+                   for a, b in zip(agent.q_online.parameters(), agent.q_target.parameters(), strict=True))
+
+
+def first_step_gap(learning_rate: float, batch: int = 16, seed: int = 0) -> float:
+    """How far one real `_train_q_online` step moves q_online away from q_target."""
+    with one_torch_thread():
+        agent, buffer = fresh_agent(learning_rate, batch, seed)
+        agent._train_q_online(buffer)
+        return weight_gap(agent)
+
+
+@demo("Twin networks: equal after load_state_dict, apart after one step")
+def twin_networks(
+    learning_rate: Annotated[float, Range(1e-6, 1e-2)] = 0.00025,
+    batch: Annotated[int, Range(2, 32)] = 16,
+    seed: Annotated[int, Range(0, 10_000)] = 0,
+) -> list[Block]:
+    """A real AgentDQN (seed preset), one `_train_q_online` step on real transitions, then a sync."""
+    import torch
+
+    with one_torch_thread():
+        agent, buffer = fresh_agent(learning_rate, batch, seed)
+        probe = state_batch(1, seed)
+
+        def q_of(net: Any) -> str:
+            with torch.no_grad():
+                return "  ".join(f"{v:+.5f}" for v in net(probe)[0].tolist())
+
+        def stage(moment: str) -> list[str]:
+            return [moment, f"{weight_gap(agent):.2e}", q_of(agent.q_online), q_of(agent.q_target)]
+
+        stages = [stage("after load_state_dict (construction)")]
+        loss = agent._train_q_online(buffer)
+        stages.append(stage(f"after one step (loss {loss:.5f})"))
+        interval = agent.config.target_update_interval
+        agent._update_q_target(interval)
+        stages.append(stage("after _update_q_target"))
+    trainable = sum(p.requires_grad for p in agent.q_target.parameters())
+    return [
+        Table(["moment", "largest weight gap", "q_online(s)", "q_target(s)"], stages,
+              title="The twins through one training step and one sync"),
+        Table(["", "q_online", "q_target"], [
+            ["mode", "train" if agent.q_online.training else "eval", "train" if agent.q_target.training else "eval"],
+            ["tensors with requires_grad", sum(p.requires_grad for p in agent.q_online.parameters()), trainable],
+            ["optimizer", type(agent.optimizer).__name__, "none: never trained directly"],
+        ], title="Who learns"),
+        Text("Both twins start as exact copies. One RMSprop step moves only q_online, so the targets y "
+             "computed from q_target stay put while q_online chases them; the sync copies the brain "
+             f"across every {interval} episodes in the seed preset. RMSprop divides each "
+             "gradient by the root of its running mean square, so on the very first step every weight "
+             f"moves by about 10 × the learning rate ({10 * learning_rate:.1e}), whatever its gradient's size."),
+    ]

@@ -1,0 +1,316 @@
+"""The DQN agent: ε-greedy acting, the Bellman update, and a training loop that yields events.
+
+The agent draws nothing and writes no files. `train` is a generator of `StepEvent` and
+`EpisodeEvent`; whoever iterates it (the CLI, the TUI, a test) decides what to show or save.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import weakref
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import gymnasium as gym
+import torch
+from torch import Tensor, nn, optim
+
+from dqn.actions import identity_action, map_env2model, map_env_action, map_model_action
+from dqn.config import Config
+from dqn.events import EpisodeEvent, StepEvent
+from dqn.network import build_network
+from dqn.replay import Experience
+from dqn.schedules import exponential_epsilon, linear_epsilon
+
+
+def choose_device(name: str = "auto") -> torch.device:
+    """`auto` picks CUDA when it is there, else the CPU; chosen once, when the agent is built."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def build_loss(name: str) -> nn.Module:
+    """The loss between ŷ and y: MSE (the article) or Huber with δ = 1 (the paper)."""
+    return {"mse": nn.MSELoss, "huber": nn.HuberLoss}[name]()
+
+
+class AgentDQN:
+    """Online and target Q-networks, an optimizer, ε and the step/episode counters."""
+
+    def __init__(self, config: Config, obs_shape: tuple[int, ...], n_actions: int,
+                 device: torch.device | str | None = None) -> None:
+        self.config = config
+        if config.torch_threads > 0:
+            # Process-wide; the thread pool for a small MLP costs more than it gains.
+            torch.set_num_threads(config.torch_threads)
+        self.device = choose_device(config.device) if device is None else torch.device(device)
+        self.obs_shape = tuple(int(d) for d in obs_shape)
+        self.n_actions = int(n_actions)
+        if config.reduce_actions:
+            self.map_env_action: Callable[[int], int] = map_env_action
+            self.map_model_action: Callable[[int], int] = map_model_action
+            self.map_env2model: Callable[[int], int] = map_env2model
+        else:
+            self.map_env_action = self.map_model_action = self.map_env2model = identity_action
+
+        self.q_online = build_network(config, self.obs_shape, self.n_actions).to(self.device)
+        self.q_target = build_network(config, self.obs_shape, self.n_actions).to(self.device)
+        self.q_target.load_state_dict(self.q_online.state_dict())
+        self.q_online.train()
+        self._freeze(self.q_target)
+        if config.optimizer == "rmsprop":
+            self.optimizer: optim.Optimizer = optim.RMSprop(self.q_online.parameters(), lr=config.learning_rate)
+        else:
+            self.optimizer = optim.Adam(self.q_online.parameters(), lr=config.learning_rate)
+        self.loss_func = build_loss(config.loss)
+
+        self.step = 0  # agent steps taken in training (env.step calls)
+        self.episode = 0  # training episodes started
+        self.frames = 0  # raw emulator frames seen in training
+        self.epsilon = config.epsilon_start
+        # ε-greedy's coin flips come from the agent's own generator, so a seed reproduces them.
+        self._rng = random.Random(config.seed)
+        self._seeded_envs: weakref.WeakSet[gym.Env] = weakref.WeakSet()
+        self._last_frame_number: int | None = None
+        # One reusable input tensor for acting: no allocation per step.
+        self._act_input = torch.zeros((1, *self.obs_shape), dtype=torch.float32, device=self.device)
+        self._pixels = len(self.obs_shape) == 3
+
+    @classmethod
+    def from_env(cls, config: Config, env: gym.Env, device: torch.device | str | None = None) -> AgentDQN:
+        """An agent sized for `env`'s observations and (possibly reduced) actions."""
+        from dqn.envs import n_actions
+
+        return cls(config, tuple(env.observation_space.shape), n_actions(config, env), device)
+
+    @staticmethod
+    def _freeze(model: nn.Module) -> None:
+        # The target twin is never trained: no dropout/batch-norm statistics, no gradients.
+        model.eval()
+        for parameter in model.parameters():
+            parameter.requires_grad_(False)
+
+    # ---- acting ----
+    def _load_input(self, state: Any) -> Tensor:
+        """Copy one state (torch or numpy, uint8 or float) into the reusable [1, ...] input."""
+        x = self._act_input
+        x[0].copy_(torch.as_tensor(state))
+        if self._pixels:
+            x.mul_(1.0 / 255.0)
+        return x
+
+    def q_values(self, state: Any) -> Tensor:
+        """Q-values of one state, one per model action (a CPU float tensor), for display."""
+        with torch.inference_mode():
+            return self.q_online(self._load_input(state))[0].cpu()
+
+    def select_action(self, env: gym.Env, epsilon: float, state: Any) -> int:
+        """ε-greedy: with probability ε a random env action (reduced), else the argmax of Q.
+
+        Returns the env action to play (for Pong with reduced actions: 0, 3 or 2).
+        """
+        if self._rng.random() < epsilon:
+            return self.map_env_action(int(env.action_space.sample()))
+        with torch.inference_mode():
+            model_action = int(self.q_online(self._load_input(state)).argmax(dim=1))
+        return self.map_model_action(model_action)
+
+    # ---- learning ----
+    def _train_q_online(self, replay_buffer: Any, loss_func: nn.Module | None = None) -> float | None:
+        """One gradient step on a sampled batch; returns the loss, or None if the buffer is short.
+
+        y = r + γ · max_a′ Q_target(s′, a′) · (1 − done),  ŷ = Q_online(s, a).
+        """
+        if not replay_buffer.enough():
+            return None
+        loss_func = self.loss_func if loss_func is None else loss_func
+        states, actions, rewards, next_states, done = replay_buffer.sample_batch()
+        yhat = self.q_online(states).gather(dim=1, index=actions.unsqueeze(1)).squeeze(1)
+        with torch.no_grad():
+            next_q = self.q_target(next_states).max(dim=1).values
+            y = rewards + self.config.gamma * next_q * (1.0 - done.float())
+        loss = loss_func(yhat, y)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.config.max_grad_norm > 0:
+            nn.utils.clip_grad_norm_(self.q_online.parameters(), self.config.max_grad_norm)
+        self.optimizer.step()
+        return float(loss.detach())
+
+    def _update_q_target(self, counter: int) -> bool:
+        """Sync q_target from q_online when `counter` (episodes or steps) is a multiple of C."""
+        if counter <= 0 or counter % self.config.target_update_interval != 0:
+            return False
+        tau = self.config.tau
+        if tau >= 1.0:
+            self.q_target.load_state_dict(self.q_online.state_dict())
+        else:
+            with torch.no_grad():
+                for target, online in zip(self.q_target.parameters(), self.q_online.parameters(), strict=True):
+                    target.lerp_(online, tau)
+        return True
+
+    def _reduce_epsilon(self, epsilon: float) -> float:
+        """The next ε: exponential per episode (seed preset) or linear in steps (others)."""
+        c = self.config
+        if c.epsilon_schedule == "exponential":
+            return exponential_epsilon(epsilon, c.epsilon_min, c.epsilon_decay)
+        return linear_epsilon(self.step, c.epsilon_start, c.epsilon_min, c.epsilon_decay_steps)
+
+    # ---- episodes ----
+    def _reset(self, env: gym.Env) -> tuple[Any, dict[str, Any]]:
+        # The first reset of each env is seeded (seed + episodes so far, so a resumed run does
+        # not replay the same games); later resets continue the env's own random stream.
+        if env in self._seeded_envs:
+            state, info = env.reset()
+        else:
+            seed = self.config.seed + self.episode
+            state, info = env.reset(seed=seed)
+            env.action_space.seed(seed)
+            self._seeded_envs.add(env)
+        self._last_frame_number = info.get("frame_number")
+        return state, info
+
+    def _count_frames(self, info: dict[str, Any]) -> int:
+        """Emulator frames this step consumed (1 for envs that do not report frames)."""
+        number = info.get("frame_number")
+        if number is None or self._last_frame_number is None:
+            return 1
+        used = int(number) - self._last_frame_number
+        self._last_frame_number = int(number)
+        return used
+
+    def _done_flag(self, terminated: bool, truncated: bool) -> bool:
+        # Only a real terminal state stops bootstrapping; a time limit does not, unless the
+        # config keeps the article's joined done.
+        return bool(terminated or truncated) if self.config.joined_done else bool(terminated)
+
+    def fill(self, env: gym.Env, replay_buffer: Any, percent: float = 100.0,
+             progress: Callable[[int, int], None] | None = None) -> int:
+        """Store random transitions until `percent` of the buffer's capacity is filled.
+
+        `progress(done, target)` is called after each stored transition if given. Returns the
+        number of transitions stored. Does not change step, episode or ε.
+        """
+        if not 0 <= percent <= 100:
+            raise ValueError(f"fill: percent must be in [0, 100], got {percent}")
+        target = int(replay_buffer.size * percent / 100)
+        stored = 0
+        while stored < target:
+            state, _ = self._reset(env)
+            while stored < target:
+                action = self.map_env_action(int(env.action_space.sample()))
+                next_state, reward, terminated, truncated, _ = env.step(action)
+                replay_buffer.store(Experience(state, action, reward, next_state,
+                                               self._done_flag(terminated, truncated)))
+                stored += 1
+                if progress is not None:
+                    progress(stored, target)
+                state = next_state
+                if terminated or truncated:
+                    break
+        return stored
+
+    def train(self, env: gym.Env, replay_buffer: Any, steps: int | None = None,
+              episodes: int | None = None, loss_func: nn.Module | None = None,
+              ) -> Iterator[StepEvent | EpisodeEvent]:
+        """Train for `steps` more agent steps or `episodes` more episodes, yielding events.
+
+        With neither given, the config's budget is used (total_steps if set, else episodes),
+        counted from the agent's current counters. A step budget may stop mid-episode.
+        """
+        c = self.config
+        if steps is None and episodes is None:
+            if c.total_steps > 0:
+                steps = max(c.total_steps - self.step, 0)
+            else:
+                episodes = max(c.episodes - self.episode, 0)
+        if (steps is not None and steps < 0) or (episodes is not None and episodes < 0):
+            raise ValueError("train: steps and episodes must be >= 0")
+        last_step = self.step + steps if steps is not None else math.inf
+        last_episode = self.episode + episodes if episodes is not None else math.inf
+        per_step_epsilon = c.epsilon_schedule == "linear"
+        sync_in_steps = c.target_update_unit == "steps"
+
+        while self.step < last_step and self.episode < last_episode:
+            state, _ = self._reset(env)
+            self.episode += 1
+            total_reward = 0.0
+            loss_sum, loss_count, length = 0.0, 0, 0
+            while True:
+                epsilon = self.epsilon
+                action = self.select_action(env, epsilon, state)
+                next_state, reward, terminated, truncated, info = env.step(action)
+                replay_buffer.store(Experience(state, action, reward, next_state,
+                                               self._done_flag(terminated, truncated)))
+                self.step += 1
+                length += 1
+                self.frames += self._count_frames(info)
+                total_reward += float(reward)
+                loss = None
+                if self.step > c.learning_starts and self.step % c.train_frequency == 0:
+                    loss = self._train_q_online(replay_buffer, loss_func)
+                    if loss is not None:
+                        loss_sum += loss
+                        loss_count += 1
+                if sync_in_steps:
+                    self._update_q_target(self.step)
+                if per_step_epsilon:
+                    self.epsilon = self._reduce_epsilon(self.epsilon)
+                yield StepEvent(self.step, self.episode, float(reward), loss, epsilon, self.frames)
+                state = next_state
+                if terminated or truncated:
+                    break
+                if self.step >= last_step:
+                    return  # budget spent mid-episode: no episode end to report
+            if not sync_in_steps:
+                self._update_q_target(self.episode)
+            if not per_step_epsilon:
+                self.epsilon = self._reduce_epsilon(self.epsilon)
+            yield EpisodeEvent(self.episode, self.step, total_reward,
+                               loss_sum / loss_count if loss_count else None,
+                               self.epsilon, self.frames, length)
+
+    def run(self, env: gym.Env, episodes: int = 10, epsilon: float = 0.0,
+            seed: int | None = None) -> list[float]:
+        """Play `episodes` episodes with ε-greedy actions (no learning); returns their returns."""
+        returns: list[float] = []
+        for index in range(episodes):
+            if index == 0 and seed is not None:
+                state, _ = env.reset(seed=seed)
+                env.action_space.seed(seed)
+            else:
+                state, _ = env.reset()
+            total = 0.0
+            while True:
+                action = self.select_action(env, epsilon, state)
+                state, reward, terminated, truncated, _ = env.step(action)
+                total += float(reward)
+                if terminated or truncated:
+                    break
+            returns.append(total)
+        return returns
+
+    # ---- resume ----
+    def state_dict(self) -> dict[str, Any]:
+        """Networks, optimizer, counters and ε: all a trainer needs to resume (tensors + plain values)."""
+        return {
+            "q_online": self.q_online.state_dict(),
+            "q_target": self.q_target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "step": self.step, "episode": self.episode, "frames": self.frames,
+            "epsilon": self.epsilon,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what `state_dict` returned (raises KeyError/RuntimeError on a mismatch)."""
+        self.q_online.load_state_dict(state["q_online"])
+        self.q_target.load_state_dict(state["q_target"])
+        self._freeze(self.q_target)
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.step = int(state["step"])
+        self.episode = int(state["episode"])
+        self.frames = int(state.get("frames", 0))
+        self.epsilon = float(state["epsilon"])

@@ -1,0 +1,252 @@
+"""Every hyperparameter, named once, with a one-line help; and the three presets.
+
+`Config` is a frozen dataclass (CleanRL style): each field carries its help text and its
+bounds in the field metadata, so the CLI can list them and `with_overrides` can check them.
+
+Presets:
+- `seed`: the article's numbers and pipeline (PreprocessingWrapper, RMSprop, MSE, ε decayed per
+  episode, target synced every 65 episodes, joined done).
+- `nature`: the Nature paper's pipeline (Gymnasium AtariPreprocessing + FrameStackObservation,
+  Huber, linear ε per step, target synced in steps), scaled down to fit a laptop.
+- `cartpole`: a small MLP on CartPole-v1 that learns in minutes on a CPU.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A configuration value, key or preset name that is not acceptable (message names it)."""
+
+
+def _field(default: Any, help: str, *, low: float | None = None, high: float | None = None,
+           choices: tuple[str, ...] | None = None, low_open: bool = False) -> Any:
+    meta = {"help": help, "low": low, "high": high, "choices": choices, "low_open": low_open}
+    if isinstance(default, tuple):
+        return field(default_factory=lambda: default, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class Config:
+    # --- identity and environment ---
+    preset: str = _field("seed", "name of the preset these values started from")
+    env_id: str = _field("PongNoFrameskip-v4", "Gymnasium environment id")
+    pipeline: str = _field("article", "observation pipeline: the article's wrapper, Gymnasium's "
+                           "Atari preprocessing, or raw vector observations",
+                           choices=("article", "atari", "vector"))
+    seed: int = _field(42, "seed for python, numpy, torch, the replay sampler and the env", low=0)
+    device: str = _field("auto", "torch device: auto (cuda if available), cpu, cuda, cuda:N, mps")
+    torch_threads: int = _field(0, "CPU threads for torch (0 = torch's default); 1 is fastest "
+                                "for small networks on a busy CPU", low=0, high=256)
+    # --- the article's PreprocessingWrapper ---
+    skip: int = _field(4, "article wrapper: frames skipped between kept frames (action repeats skip+1 times)", low=0)
+    resize: int = _field(84, "side of the square frame after resizing, in pixels", low=8, high=512)
+    concatenate: int = _field(4, "frames stacked into one state", low=1, high=16)
+    interpolation_mode: str = _field("nearest", "resize interpolation (torch interpolate mode)",
+                                     choices=("nearest", "bilinear", "area", "nearest-exact"))
+    # --- Gymnasium AtariPreprocessing (nature pipeline) ---
+    frame_skip: int = _field(4, "atari pipeline: env frames per agent action (max over the last two)", low=1, high=30)
+    noop_max: int = _field(30, "atari pipeline: up to this many random NOOPs after a reset", low=0, high=1000)
+    # --- actions and network ---
+    reduce_actions: bool = _field(True, "reduce Pong's 6 actions to NOOP/DOWN/UP (3)")
+    network: str = _field("cnn", "Q-network: the Nature CNN or a small MLP", choices=("cnn", "mlp"))
+    mlp_hidden: tuple[int, ...] = _field((120, 84), "MLP hidden layer widths, e.g. 120,84")
+    # --- replay buffer ---
+    replay: str = _field("uniform", "replay buffer: uniform, binary (win/other halves) or frames "
+                         "(one stored frame per transition)", choices=("uniform", "binary", "frames"))
+    buffer_size: int = _field(50_000, "replay buffer capacity, in transitions", low=1)
+    batch_size: int = _field(128, "transitions per gradient step", low=1)
+    fill_percent: float = _field(20.0, "fill this percent of the buffer with random play before training", low=0, high=100)
+    learning_starts: int = _field(0, "agent steps before the first gradient step", low=0)
+    train_frequency: int = _field(1, "agent steps between gradient steps", low=1)
+    # --- learning ---
+    gamma: float = _field(0.99, "discount factor γ", low=0, high=1)
+    optimizer: str = _field("rmsprop", "optimizer of q_online", choices=("rmsprop", "adam"))
+    learning_rate: float = _field(0.00025, "optimizer learning rate", low=0, high=1, low_open=True)
+    loss: str = _field("mse", "loss between y and ŷ: mse (article) or huber (paper)", choices=("mse", "huber"))
+    max_grad_norm: float = _field(0.0, "clip the gradient norm to this (0 = no clipping)", low=0)
+    target_update_interval: int = _field(65, "sync q_target every this many episodes or steps", low=1)
+    target_update_unit: str = _field("episodes", "unit of target_update_interval", choices=("episodes", "steps"))
+    tau: float = _field(1.0, "target sync: q_target ← τ·q_online + (1−τ)·q_target (1 = copy)", low=0, high=1, low_open=True)
+    joined_done: bool = _field(True, "treat a time-limit truncation as terminal (the article's "
+                               "done = term or trunc); False masks on terminated only")
+    # --- exploration ---
+    epsilon_schedule: str = _field("exponential", "ε schedule: exponential per episode or linear per step",
+                                   choices=("exponential", "linear"))
+    epsilon_start: float = _field(0.995, "ε at the start of training", low=0, high=1)
+    epsilon_min: float = _field(0.1, "floor of ε", low=0, high=1)
+    epsilon_decay: float = _field(0.9995, "exponential schedule: ε ← max(ε_min, ε·decay) each episode", low=0, high=1)
+    epsilon_decay_steps: int = _field(100_000, "linear schedule: steps from epsilon_start to epsilon_min", low=1)
+    # --- budget and logging (used by the trainer) ---
+    episodes: int = _field(5_000, "training budget in episodes (0 = use total_steps)", low=0)
+    total_steps: int = _field(0, "training budget in agent steps (0 = use episodes)", low=0)
+    checkpoint_min_episodes: int = _field(500, "no 'best' checkpoint before this many episodes", low=0)
+    log_interval: int = _field(500, "episodes between log lines", low=1)
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _check_value(f, getattr(self, f.name))
+        if self.epsilon_min > self.epsilon_start:
+            raise ConfigError(f"epsilon_min ({self.epsilon_min}) must not exceed "
+                              f"epsilon_start ({self.epsilon_start})")
+        if self.episodes == 0 and self.total_steps == 0:
+            raise ConfigError("episodes and total_steps are both 0: give one training budget")
+        if self.replay == "binary" and self.batch_size < 2:
+            raise ConfigError("batch_size: the binary replay buffer needs at least 2 (half from each side)")
+
+    # ---- construction helpers ----
+    def with_overrides(self, overrides: dict[str, Any]) -> Config:
+        """A copy with some fields replaced; values may be text ("0.95", "true", "64,64")."""
+        known = {f.name: f for f in dataclasses.fields(self)}
+        changes: dict[str, Any] = {}
+        for key, raw in overrides.items():
+            if key not in known:
+                raise ConfigError(f"unknown config key {key!r}; known keys: {', '.join(known)}")
+            changes[key] = _parse(known[key], raw)
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready values (tuples become lists)."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Config:
+        """Rebuild from `to_dict` output; unknown keys or wrong types raise ConfigError."""
+        if not isinstance(data, dict):
+            raise ConfigError(f"config must be a mapping, got {type(data).__name__}")
+        known = {f.name: f for f in dataclasses.fields(cls)}
+        values: dict[str, Any] = {}
+        for key, raw in data.items():
+            if key not in known:
+                raise ConfigError(f"unknown config key {key!r}")
+            values[key] = _parse(known[key], raw)
+        return cls(**values)
+
+    @classmethod
+    def help_lines(cls) -> list[tuple[str, str]]:
+        """(key, help) pairs in declaration order, for `--help` texts and the UI."""
+        return [(f.name, f.metadata["help"]) for f in dataclasses.fields(cls)]
+
+
+_HINTS: dict[str, Any] = {}
+
+
+def _type_of(f: dataclasses.Field) -> Any:
+    if not _HINTS:
+        _HINTS.update(typing.get_type_hints(Config))
+    return _HINTS[f.name]
+
+
+def _parse(f: dataclasses.Field, raw: Any) -> Any:
+    """Convert text (or JSON values) to the field's type; ConfigError names the key."""
+    kind = _type_of(f)
+    name = f.name
+    try:
+        if kind is bool:
+            if isinstance(raw, bool):
+                return raw
+            text = str(raw).strip().lower()
+            if text in ("1", "true", "yes", "on"):
+                return True
+            if text in ("0", "false", "no", "off"):
+                return False
+            raise ValueError
+        if kind is int:
+            if isinstance(raw, bool):
+                raise ValueError
+            if isinstance(raw, int):
+                return raw
+            value = float(str(raw).replace("_", "")) if not isinstance(raw, float) else raw
+            if not math.isfinite(value) or value != int(value):
+                raise ValueError
+            return int(value)
+        if kind is float:
+            if isinstance(raw, bool):
+                raise ValueError
+            value = float(str(raw).replace("_", "")) if not isinstance(raw, int | float) else float(raw)
+            if not math.isfinite(value):
+                raise ValueError
+            return value
+        if kind is str:
+            if not isinstance(raw, str):
+                raise ValueError
+            return raw.strip()
+        if typing.get_origin(kind) is tuple:
+            items = raw.split(",") if isinstance(raw, str) else list(raw)
+            return tuple(int(str(x).strip()) for x in items if str(x).strip())
+    except (TypeError, ValueError):
+        pass
+    type_name = kind.__name__ if isinstance(kind, type) else "comma-separated integers"
+    raise ConfigError(f"{name}: cannot read {raw!r} as {type_name}")
+
+
+def _check_value(f: dataclasses.Field, value: Any) -> None:
+    meta = f.metadata
+    name = f.name
+    kind = _type_of(f)
+    if kind is bool and not isinstance(value, bool):
+        raise ConfigError(f"{name}: expected true/false, got {value!r}")
+    if kind in (int, float) and (isinstance(value, bool) or not isinstance(value, int | float)):
+        raise ConfigError(f"{name}: expected a number, got {value!r}")
+    if kind is int and not isinstance(value, int):
+        raise ConfigError(f"{name}: expected an integer, got {value!r}")
+    if meta.get("choices") and value not in meta["choices"]:
+        raise ConfigError(f"{name}: {value!r} is not one of {', '.join(meta['choices'])}")
+    low, high = meta.get("low"), meta.get("high")
+    if low is not None and (value < low or (meta.get("low_open") and value == low)):
+        bound = f"> {low}" if meta.get("low_open") else f">= {low}"
+        raise ConfigError(f"{name}: {value!r} is out of range (must be {bound})")
+    if high is not None and value > high:
+        raise ConfigError(f"{name}: {value!r} is out of range (must be <= {high})")
+    if isinstance(kind, types.GenericAlias) or typing.get_origin(kind) is tuple:
+        if not isinstance(value, tuple) or not value or not all(
+                isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value):
+            raise ConfigError(f"{name}: expected positive integers like 120,84, got {value!r}")
+    if name == "device" and not (value in ("auto", "cpu", "cuda", "mps") or value.startswith("cuda:")):
+        raise ConfigError(f"device: {value!r} is not auto, cpu, cuda, cuda:N or mps")
+
+
+SEED = Config()
+
+# The paper's pipeline at laptop scale. Departures from Mnih et al. 2015 (also on the cards):
+# target sync every 1,000 steps (paper 10,000), Adam 1e-4 (paper RMSprop 2.5e-4; SB3/CleanRL
+# practice), ε reaches its floor after 100k agent steps (paper 1M frames), buffer 100k
+# transitions (paper 1M, which needs the frame-level buffer).
+NATURE = Config(
+    preset="nature", pipeline="atari", reduce_actions=False, replay="uniform",
+    buffer_size=100_000, batch_size=32, fill_percent=0.0, learning_starts=2_000,
+    train_frequency=4, gamma=0.99, optimizer="adam", learning_rate=1e-4, loss="huber",
+    max_grad_norm=10.0, target_update_interval=1_000, target_update_unit="steps",
+    joined_done=False, epsilon_schedule="linear", epsilon_start=1.0, epsilon_min=0.01,
+    epsilon_decay_steps=100_000, episodes=0, total_steps=10_000_000,
+    checkpoint_min_episodes=20, log_interval=10,
+)
+
+# CartPole, starting from CleanRL's dqn.py values with a faster ε and an earlier start so it
+# solves the task well within 100k steps (CleanRL: ε over 250k steps, learning_starts 10k).
+CARTPOLE = Config(
+    preset="cartpole", env_id="CartPole-v1", pipeline="vector", reduce_actions=False,
+    network="mlp", mlp_hidden=(120, 84), replay="uniform", buffer_size=10_000, batch_size=128,
+    torch_threads=1, fill_percent=0.0, learning_starts=1_000, train_frequency=1, gamma=0.99, optimizer="adam",
+    learning_rate=2.5e-4, loss="mse", max_grad_norm=0.0, target_update_interval=500,
+    target_update_unit="steps", tau=1.0, joined_done=False, epsilon_schedule="linear",
+    epsilon_start=1.0, epsilon_min=0.05, epsilon_decay_steps=10_000, episodes=0,
+    total_steps=100_000, checkpoint_min_episodes=20, log_interval=20,
+)
+
+PRESETS: dict[str, Config] = {"seed": SEED, "nature": NATURE, "cartpole": CARTPOLE}
+
+
+def get_preset(name: str) -> Config:
+    """The preset called `name`; an unknown name raises ConfigError listing the presets."""
+    try:
+        return PRESETS[name]
+    except (KeyError, TypeError):
+        raise ConfigError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}") from None

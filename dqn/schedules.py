@@ -1,0 +1,40 @@
+"""Exploration schedules: how ε shrinks during training.
+
+The article decays ε once per episode, exponentially; the Nature paper decays it linearly per
+step (per frame, in fact) and then holds it at the floor.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def exponential_epsilon(epsilon: float, epsilon_min: float, epsilon_decay: float) -> float:
+    """One episode's decay: ε ← max(ε_min, ε · decay)."""
+    return max(epsilon_min, epsilon * epsilon_decay)
+
+
+def linear_epsilon(step: int, start: float, end: float, duration: int) -> float:
+    """ε after `step` steps of a straight line from `start` to `end` over `duration` steps."""
+    if duration <= 0:
+        return end
+    fraction = min(max(step, 0) / duration, 1.0)
+    return start + fraction * (end - start)
+
+
+def episodes_to_floor(epsilon0: float, epsilon_min: float, epsilon_decay: float) -> int:
+    """Episodes of exponential decay before ε reaches its floor.
+
+    Smallest n with ε0 · decayⁿ ≤ ε_min, i.e. n = ⌈ln(ε_min/ε0) / ln(decay)⌉.
+    """
+    if epsilon0 <= epsilon_min:
+        return 0
+    if not 0 < epsilon_decay < 1:
+        raise ValueError(f"epsilon_decay must be in (0, 1) to reach the floor, got {epsilon_decay}")
+    if epsilon_min <= 0:
+        raise ValueError(f"epsilon_min must be > 0 for exponential decay, got {epsilon_min}")
+    n = math.ceil(math.log(epsilon_min / epsilon0) / math.log(epsilon_decay))
+    # Guard the float rounding at the boundary: make sure n is the first index at the floor.
+    while n > 0 and epsilon0 * epsilon_decay ** (n - 1) <= epsilon_min:
+        n -= 1
+    return n

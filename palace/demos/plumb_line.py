@@ -1,0 +1,444 @@
+"""Plumb Line demos: ε-greedy choices and the replay buffer, on the real `dqn` modules.
+
+Every demo calls the real code: `AgentDQN.select_action`, `ReplayBuffer`, `BinaryReplayBuffer`,
+`AgentDQN.fill` and a real ALE Pong transition through the `seed` preset's pipeline. Expensive
+things (the agent's two Nature CNNs, the Pong emulator, a Pong-sized buffer) are built once, on
+first use, behind a lock (the TUI runs demos in worker threads). torch and gymnasium are
+imported inside the functions, so importing this module stays cheap.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import random
+import threading
+import time
+from collections import deque
+from collections.abc import Iterator
+from typing import Annotated, Any
+
+import numpy as np
+
+from palace.demos.base import Choice, Range, demo
+from palace.demos.blocks import Block, Image, Series, Table, Text
+
+_lock = threading.RLock()
+MODEL_ACTION_CHOICES = ("NOOP", "DOWN", "UP")
+
+
+@contextlib.contextmanager
+def one_torch_thread() -> Iterator[None]:
+    """Run torch on one thread while a demo runs (and hold this room's lock).
+
+    The demos' tensors are small: on this busy 2-core machine one Nature CNN forward pass on one
+    state took ~1.1 ms on 1 thread and 15-24 ms on 2 (measured under load).
+    """
+    import torch
+
+    with _lock:
+        previous = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            yield
+        finally:
+            torch.set_num_threads(previous)
+
+
+# ---------------------------------------------------------------- shared, built once
+
+
+@functools.cache
+def seed_config() -> Any:
+    """The article's preset, on the CPU (demos never need a GPU)."""
+    from dqn.config import get_preset
+
+    return get_preset("seed").with_overrides({"device": "cpu"})
+
+
+@functools.cache
+def _pong_env() -> Any:
+    from dqn.envs import make_env
+
+    return make_env(seed_config())
+
+
+@functools.cache
+def shared_agent() -> Any:
+    """An untrained AgentDQN of the seed preset, with fixed initial weights (torch seed 0)."""
+    import torch
+
+    from dqn.agent import AgentDQN
+
+    with torch.random.fork_rng(), one_torch_thread():
+        torch.manual_seed(0)
+        return AgentDQN(seed_config(), (4, 84, 84), 3)
+
+
+@functools.cache
+def shared_pong_state() -> Any:
+    """A real Pong state (uint8 [4, 84, 84]) a little into a seeded game, ball in play."""
+    with _lock:
+        env = _pong_env()
+        state, _ = env.reset(seed=0)
+        for _ in range(20):  # 20 agent steps = 400 emulator frames: the ball has been served
+            state, *_ = env.step(0)
+        return state.clone()
+
+
+# ---------------------------------------------------------------- helpers (also used by predictions)
+
+
+def count_actions(epsilon: float, draws: int, seed: int) -> dict[str, Any]:
+    """Call the real select_action `draws` times on one fixed Pong state and count the outcomes.
+
+    A draw counts as random when the agent's own coin flip fell below ε; the flip is replayed
+    from the same seeded generator, so the split is exact, not inferred from the actions.
+    """
+    import gymnasium
+
+    from dqn.actions import ENV_ACTION_NAMES, map_env2model
+
+    agent = shared_agent()
+    state = shared_pong_state()
+    action_space = gymnasium.spaces.Discrete(len(ENV_ACTION_NAMES), seed=seed)
+
+    class _Env:  # select_action only reads env.action_space
+        pass
+
+    env = _Env()
+    env.action_space = action_space  # type: ignore[attr-defined]
+    random_by_action = dict.fromkeys(MODEL_ACTION_CHOICES, 0)
+    greedy_by_action = dict.fromkeys(MODEL_ACTION_CHOICES, 0)
+    with one_torch_thread():
+        agent._rng.seed(seed)  # the agent's ε coin; reseeded so a seed reproduces the counts
+        replay = random.Random(seed)
+        for _ in range(draws):
+            explored = replay.random() < epsilon
+            env_action = agent.select_action(env, epsilon, state)
+            name = MODEL_ACTION_CHOICES[map_env2model(env_action)]
+            (random_by_action if explored else greedy_by_action)[name] += 1
+        q_values = agent.q_values(state).tolist()
+    by_action = {name: random_by_action[name] + greedy_by_action[name] for name in MODEL_ACTION_CHOICES}
+    return {"random": sum(random_by_action.values()), "greedy": sum(greedy_by_action.values()),
+            "random_by_action": random_by_action, "greedy_by_action": greedy_by_action,
+            "by_action": by_action, "q_values": q_values}
+
+
+def slot_bytes(frames: int, side: int, state_dtype: str) -> dict[str, int]:
+    """Bytes per slot of each field of a real ReplayBuffer (measured on a 2-slot buffer)."""
+    import torch
+
+    from dqn.replay import ReplayBuffer
+
+    dtype = {"uint8": torch.uint8, "float32": torch.float32}[state_dtype]
+    buffer = ReplayBuffer(2, (frames, side, side), 1, state_dtype=dtype, seed=0)
+    fields = ("states", "actions", "rewards", "next_states", "done")
+    return {name: getattr(buffer, name)[0].nbytes for name in fields}
+
+
+@functools.lru_cache(maxsize=32)
+def real_transition(seed: int, model_action: int) -> Any:
+    """One real Pong transition through the seed preset's pipeline, as an Experience.
+
+    Cached per (seed, action): a seeded reset reloads the ROM, the slowest part of the demo.
+    """
+    from dqn.actions import map_model_action
+    from dqn.replay import Experience
+
+    with _lock:
+        env = _pong_env()
+        state, _ = env.reset(seed=seed)
+        for _ in range(5):  # 100 emulator frames: the ball has been served, play is on
+            state, *_ = env.step(0)
+        action = map_model_action(model_action)
+        next_state, reward, terminated, truncated, _ = env.step(action)
+        return Experience(state.clone(), action, float(reward), next_state.clone(),
+                          bool(terminated or truncated))
+
+
+def rewarding_shares(stream_length: int, win_rate: float, loss_rate: float, batch_size: int,
+                     batches: int, seed: int) -> dict[str, Any]:
+    """Store one synthetic Pong-like reward stream in both buffers; share of wins when sampled."""
+    import torch
+
+    from dqn.replay import BinaryReplayBuffer, Experience, ReplayBuffer
+
+    rng = np.random.default_rng(seed)
+    draws = rng.random(stream_length)
+    rewards = np.where(draws < win_rate, 1.0, np.where(draws < win_rate + loss_rate, -1.0, 0.0))
+    if not (rewards > 0).any():
+        rewards[stream_length // 2] = 1.0  # the binary buffer needs at least one win to sample
+    wins = int((rewards > 0).sum())
+    # Tiny states (each holds its step number): this demo is about rewards, not pixels.
+    plain = ReplayBuffer(stream_length, (1,), batch_size, state_dtype=torch.float32, seed=seed)
+    binary = BinaryReplayBuffer(2 * stream_length, (1,), batch_size, state_dtype=torch.float32,
+                                seed=seed)
+    states = torch.arange(stream_length + 1, dtype=torch.float32).unsqueeze(1)
+    for step, reward in enumerate(rewards.tolist()):
+        experience = Experience(states[step], 0, reward, states[step + 1], False)
+        plain.store(experience)
+        binary.store(experience)
+    half = binary.win_replay_buffer.batch_size
+    if len(binary.win_replay_buffer) < half:
+        raise ValueError(f"only {wins} rewarding transitions: the binary buffer needs {half} "
+                         "for half a batch; raise win_rate or stream_length")
+    plain_share, binary_share = [], []
+    for _ in range(batches):
+        plain_share.append(float((plain.sample_batch()[2] > 0).float().mean()))
+        binary_share.append(float((binary.sample_batch()[2] > 0).float().mean()))
+    return {"natural": wins / stream_length, "wins": wins, "losses": int((rewards < 0).sum()),
+            "plain": float(np.mean(plain_share)), "binary": float(np.mean(binary_share)),
+            "plain_per_batch": plain_share, "binary_per_batch": binary_share,
+            "win_side": len(binary.win_replay_buffer), "other_side": len(binary.other_replay_buffer)}
+
+
+@functools.cache
+def _cartpole() -> tuple[Any, Any]:
+    import torch
+
+    from dqn.agent import AgentDQN
+    from dqn.config import get_preset
+    from dqn.envs import make_env
+
+    config = get_preset("cartpole").with_overrides({"device": "cpu"})
+    env = make_env(config)
+    with torch.random.fork_rng(), one_torch_thread():
+        torch.manual_seed(0)
+        agent = AgentDQN.from_env(config, env)
+    return agent, env
+
+
+def fill_count(size: int, percent: float) -> int:
+    """len() of a fresh CartPole ReplayBuffer after the real AgentDQN.fill(percent)."""
+    import torch
+
+    from dqn.replay import ReplayBuffer
+
+    agent, env = _cartpole()
+    buffer = ReplayBuffer(size, env.observation_space.shape, 1, state_dtype=torch.float32, seed=0)
+    with _lock:
+        agent.fill(env, buffer, percent=percent)
+    return len(buffer)
+
+
+def _kb(n: float) -> str:
+    return f"{n:,.0f} B" if n < 10_000 else f"{n / 1000:,.1f} kB"
+
+
+def _size(n: float) -> str:
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:,.2f} {unit}"
+    return f"{n:,.0f} B"
+
+
+# ---------------------------------------------------------------- demos
+
+
+@demo("ε-greedy: Mr. Krabs' coin over many draws")
+def epsilon_greedy_counts(epsilon: Annotated[float, Range(0.0, 1.0)] = 0.7,
+                          draws: Annotated[int, Range(10, 2000)] = 1000,
+                          seed: Annotated[int, Range(0, 10_000)] = 0) -> list[Block]:
+    """Call the real select_action many times on one Pong state: random vs greedy picks."""
+    counts = count_actions(epsilon, draws, seed)
+    q = counts["q_values"]
+    best = MODEL_ACTION_CHOICES[int(np.argmax(q))]
+    rows = [[name, counts["random_by_action"][name], counts["greedy_by_action"][name],
+             counts["by_action"][name], f"{q[i]:+.4f}"] for i, name in enumerate(MODEL_ACTION_CHOICES)]
+    rows.append(["total", counts["random"], counts["greedy"], draws, ""])
+    return [
+        Text(f"**ε = {epsilon:g}**, {draws:,} calls of `AgentDQN.select_action` on one real Pong "
+             f"state: **{counts['random']:,} random** ({counts['random'] / draws:.1%}) and "
+             f"**{counts['greedy']:,} greedy** ({counts['greedy'] / draws:.1%}); expected "
+             f"{epsilon:.1%} random."),
+        Table(["action", "random (casino)", "greedy (counting)", "all", "Q_online(s, a)"], rows,
+              title="Actions chosen, by branch"),
+        Text(f"The greedy picks all land on **{best}**, the largest Q-value of this untrained "
+             "network for this state; the random picks spread over the three actions "
+             "(two of Pong's six env actions map to each)."),
+    ]
+
+
+@demo("Replay memory: bytes as uint8 vs float32")
+def buffer_memory(buffer_size: Annotated[int, Range(1, 10_000_000)] = 50_000,
+                  frames: Annotated[int, Range(1, 16)] = 4,
+                  side: Annotated[int, Range(8, 210)] = 84) -> list[Block]:
+    """Measure a real ReplayBuffer's bytes per slot and scale them to a whole buffer."""
+    import torch
+
+    from dqn.replay import Experience, ReplayBuffer
+
+    small = slot_bytes(frames, side, "uint8")
+    wide = slot_bytes(frames, side, "float32")
+    rows = [[name, _kb(small[name]), _kb(wide[name])] for name in small]
+    per_small, per_wide = sum(small.values()), sum(wide.values())
+    rows.append(["one transition", _kb(per_small), _kb(per_wide)])
+    rows.append([f"{buffer_size:,} transitions", _size(per_small * buffer_size), _size(per_wide * buffer_size)])
+    frame = side * side
+    # In-place safety: sample from a buffer of all-255 states and look at the stored data again.
+    with one_torch_thread():
+        buffer = ReplayBuffer(2, (frames, side, side), 2, seed=0)
+        white = torch.full((frames, side, side), 255, dtype=torch.uint8)
+        for _ in range(2):
+            buffer.store(Experience(white, 0, 0.0, white, False))
+        batch = buffer.sample_batch()[0]
+    return [
+        Text(f"One {side}×{side} frame: **{frame:,} B** as uint8, **{4 * frame:,} B** as float32. "
+             f"A state of {frames} frames: {frames * frame:,} B vs {4 * frames * frame:,} B. "
+             "State and next state are stored separately, so pixels count twice per transition."),
+        Table(["field (per slot)", "uint8 states", "float32 states"], rows,
+              title="Measured on dqn.replay.ReplayBuffer"),
+        Text(f"uint8 saves **{1 - per_small / per_wide:.1%}** of the memory. Sampling turns a "
+             f"batch into float32 in [0, 1]: batch max {float(batch.max()):g} ({batch.dtype}), while "
+             f"the stored states keep max {int(buffer.states.max())} ({buffer.states.dtype}): "
+             "div_ worked on a copy."),
+    ]
+
+
+@functools.cache
+def _index_probe(n: int) -> tuple[Any, deque[int]]:
+    import torch
+
+    return torch.arange(n), deque(range(n))
+
+
+@functools.cache
+def _pong_buffer(size: int) -> tuple[Any, deque[Any]]:
+    """A full Pong-sized ReplayBuffer, and a deque of the same transitions (views, no copies)."""
+    import torch
+
+    from dqn.replay import Experience, ReplayBuffer
+
+    _pong_buffer.cache_clear()  # keep only one of these (each is size × 56 kB) alive
+    buffer = ReplayBuffer(size, (4, 84, 84), 32, seed=0)
+    generator = torch.Generator().manual_seed(0)
+    noise = torch.randint(0, 256, (8, 4, 84, 84), dtype=torch.uint8, generator=generator)
+    memory: deque[Any] = deque(maxlen=size)
+    for i in range(size):
+        buffer.store(Experience(noise[i % 8], 0, 0.0, noise[(i + 1) % 8], False))
+        memory.append(Experience(buffer.states[i], 0, 0.0, buffer.next_states[i], False))
+    return buffer, memory
+
+
+def _median_seconds(fn: Any, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+@demo("Sampling speed: preallocated tensor vs collections.deque")
+def sampling_speed(buffer_size: Annotated[int, Range(100, 2000)] = 1000,
+                   batch_size: Annotated[int, Range(1, 256)] = 32,
+                   repeats: Annotated[int, Range(1, 50)] = 10) -> list[Block]:
+    """Time one random batch from the real ReplayBuffer against a deque of the same transitions."""
+    import torch
+
+    batch_size = min(batch_size, buffer_size)
+    rng = random.Random(0)
+    with one_torch_thread():
+        buffer, memory = _pong_buffer(buffer_size)
+
+        def from_deque() -> Any:
+            # The same batch the buffer returns, built element by element from the deque.
+            picks = [memory[i] for i in rng.sample(range(len(memory)), batch_size)]
+            states = torch.stack([p.state for p in picks]).float().div_(255.0)
+            next_states = torch.stack([p.next_state for p in picks]).float().div_(255.0)
+            actions = torch.tensor([p.action for p in picks], dtype=torch.long)
+            rewards = torch.tensor([p.reward for p in picks], dtype=torch.float32)
+            done = torch.tensor([p.done for p in picks], dtype=torch.bool)
+            return states, actions, rewards, next_states, done
+
+        tensor_s = _median_seconds(lambda: buffer.sample_batch(batch_size), repeats)
+        deque_s = _median_seconds(from_deque, repeats)
+        # Pure indexing: fetch batch_size random elements from containers of growing length.
+        sizes = [1_000, 10_000, 100_000, 1_000_000]
+        tensor_us, deque_us = [], []
+        for n in sizes:
+            values, linked = _index_probe(n)
+            picks = [rng.randrange(n) for _ in range(batch_size)]
+            index = torch.tensor(picks)
+            tensor_us.append(1e6 * _median_seconds(lambda v=values, i=index: v[i], repeats))
+            deque_us.append(1e6 * _median_seconds(lambda d=linked, p=picks: [d[j] for j in p], repeats))
+    return [
+        Table(["buffer", "one batch (median)", "note"], [
+            ["ReplayBuffer.sample_batch", f"{tensor_s * 1000:.2f} ms", "fancy indexing, all five fields"],
+            ["deque + torch.stack", f"{deque_s * 1000:.2f} ms", "the same five fields, one by one"],
+        ], title=f"A batch of {batch_size} from {buffer_size:,} Pong transitions"),
+        Series([float(n) for n in sizes], {"tensor": tensor_us, "deque": deque_us},
+               title=f"Fetch {batch_size} random elements (µs, median of {repeats})",
+               x_label="elements stored", y_label="µs"),
+        Text("For a small buffer both ways cost about the same: copying and converting the "
+             "pixels dominates. The difference is in reaching the slots. At 1,000,000 elements "
+             f"the deque needs **{deque_us[-1]:.0f} µs** for {batch_size} random elements, the "
+             f"tensor **{tensor_us[-1]:.0f} µs**: a deque walks its blocks towards the middle "
+             "(O(n)), a tensor jumps straight to the slot (O(1)). Timings are noisy on a busy "
+             "machine."),
+    ]
+
+
+@demo("BinaryReplayBuffer: how often a batch holds a win")
+def binary_buffer(win_rate: Annotated[float, Range(0.001, 0.5)] = 0.02,
+                  loss_rate: Annotated[float, Range(0.0, 0.5)] = 0.02,
+                  stream_length: Annotated[int, Range(200, 20_000)] = 2000,
+                  batch_size: Annotated[int, Range(2, 256)] = 32,
+                  batches: Annotated[int, Range(1, 200)] = 50) -> list[Block]:
+    """Store one Pong-like reward stream in both buffers and count wins in sampled batches."""
+    with one_torch_thread():
+        shares = rewarding_shares(stream_length, win_rate, loss_rate, batch_size, batches, seed=0)
+    return [
+        Text(f"A stream of {stream_length:,} transitions: **{shares['wins']:,} wins** (+1), "
+             f"{shares['losses']:,} lost points (−1), the rest 0. Natural share of wins: "
+             f"**{shares['natural']:.1%}**."),
+        Table(["buffer", "wins per batch (mean)", "share"], [
+            ["ReplayBuffer (uniform)", f"{shares['plain'] * batch_size:.2f}", f"{shares['plain']:.1%}"],
+            ["BinaryReplayBuffer (50/50)", f"{shares['binary'] * batch_size:.2f}", f"{shares['binary']:.1%}"],
+        ], title=f"{batches} batches of {batch_size}"),
+        Series(list(range(1, batches + 1)),
+               {"uniform": shares["plain_per_batch"], "binary": shares["binary_per_batch"]},
+               title="Share of wins in each sampled batch", x_label="batch", y_label="share"),
+        Text(f"The win side holds {shares['win_side']:,} transitions, the other side "
+             f"{shares['other_side']:,} (losses and zeros together). The binary buffer always "
+             "gives half a batch of wins, however rare they are; the uniform buffer mirrors "
+             "the game. The article found the uniform one learned Pong anyway."),
+    ]
+
+
+@demo("One real experience (s, a, r, s′, done) from Pong")
+def experience_tuple(action: Annotated[str, Choice(*MODEL_ACTION_CHOICES)] = "UP",
+                     seed: Annotated[int, Range(0, 10_000)] = 0) -> list[Block]:
+    """Play one real Pong step, store it in a ReplayBuffer and sample it back."""
+    from dqn.actions import ENV_ACTION_NAMES, map_env2model
+    from dqn.replay import ReplayBuffer
+
+    model_action = MODEL_ACTION_CHOICES.index(action)
+    with one_torch_thread():
+        experience = real_transition(seed, model_action)
+        buffer = ReplayBuffer(1, tuple(experience.state.shape), 1, map_env2model=map_env2model, seed=0)
+        buffer.store(experience)
+        states, actions, rewards, next_states, done = buffer.sample_batch()
+    env_action = experience.action
+    rows = [
+        ["s (state)", f"{tuple(experience.state.shape)} {experience.state.dtype}",
+         f"{tuple(states.shape)} {states.dtype}, in [{float(states.min()):g}, {float(states.max()):g}]"],
+        ["a (action)", f"env {env_action} = {ENV_ACTION_NAMES[env_action]}",
+         f"model index {int(actions[0])} ({actions.dtype}); map_env2model({env_action}) = {map_env2model(env_action)}"],
+        ["r (reward)", f"{experience.reward:g}", f"{float(rewards[0]):g} ({rewards.dtype})"],
+        ["s′ (next state)", f"{tuple(experience.next_state.shape)} {experience.next_state.dtype}",
+         f"{tuple(next_states.shape)} {next_states.dtype}"],
+        ["done", str(experience.done), f"{bool(done[0])} ({done.dtype})"],
+    ]
+    strip = np.concatenate([experience.state.numpy(), experience.next_state.numpy()], axis=0)
+    picture = np.concatenate(list(strip), axis=1).astype(np.uint8)
+    return [
+        Text(f"Model index {model_action} ({action}) → `map_model_action` → env action "
+             f"**{env_action} ({ENV_ACTION_NAMES[env_action]})**, played for one agent step "
+             "(4 blocks of 5 emulator frames)."),
+        Table(["field", "as stored (Experience)", "as sampled (batch of 1)"], rows,
+              title="The five things Kaa swallows"),
+        Image(picture, title="s: four frames, then s′: four frames",
+              caption="left 4 = state, right 4 = next state, each 84×84"),
+    ]

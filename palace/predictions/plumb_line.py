@@ -1,0 +1,136 @@
+"""The values behind the Plumb Line's `predict` prompts, computed by running the real code.
+
+Each function takes no argument, runs `dqn` code on small sizes and returns what the learner
+must predict. torch and gymnasium are imported inside the functions: importing this module
+must stay cheap.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+POSITIVE_EVERY = 50  # the binary-buffer prompt's stream: one rewarding transition in 50
+
+
+def _pong_state_buffer(size: int, batch_size: int) -> Any:
+    from dqn.actions import map_env2model
+    from dqn.replay import ReplayBuffer
+
+    return ReplayBuffer(size, (4, 84, 84), batch_size, map_env2model=map_env2model, seed=0)
+
+
+def _experience(state: Any, action: int = 0, reward: float = 0.0, done: bool = False) -> Any:
+    from dqn.replay import Experience
+
+    return Experience(state, action, reward, state, done)
+
+
+def noop_share_at_epsilon_one() -> float:
+    """Share of NOOP among 3,000 fully random select_action calls, to one decimal."""
+    from palace.demos.plumb_line import count_actions
+
+    counts = count_actions(epsilon=1.0, draws=3000, seed=0)
+    return round(counts["by_action"]["NOOP"] / 3000, 1)
+
+
+def map_leftfire() -> int:
+    """map_env_action(5): LEFTFIRE moves the paddle like LEFT (env action 3)."""
+    from dqn.actions import map_env_action
+
+    return map_env_action(5)
+
+
+def greedy_q_shape() -> tuple[int, ...]:
+    """Shape of q_online's output on one state prepared the way select_action prepares it."""
+    import torch
+
+    from palace.demos.plumb_line import shared_agent, shared_pong_state
+
+    agent = shared_agent()
+    state = shared_pong_state()
+    with torch.no_grad():
+        batch = state.to(torch.float32).div_(255.0).unsqueeze_(0)
+        return tuple(agent.q_online(batch).shape)
+
+
+def model_index_one_to_env() -> int:
+    from dqn.actions import map_model_action
+
+    return map_model_action(1)
+
+
+def env_three_to_model() -> int:
+    from dqn.actions import map_env2model
+
+    return map_env2model(3)
+
+
+def len_after_wrap() -> int:
+    """len() of a 5-slot buffer after 7 stores (the circular write wraps around)."""
+    import torch
+
+    buffer = _pong_state_buffer(5, 2)
+    state = torch.zeros((4, 84, 84), dtype=torch.uint8)
+    for _ in range(7):
+        buffer.store(_experience(state))
+    return len(buffer)
+
+
+def pong_state_shape() -> tuple[int, ...]:
+    """Shape of the state after one real Pong step through the seed preset's pipeline."""
+    from palace.demos.plumb_line import real_transition
+
+    return tuple(real_transition(seed=0, model_action=0).state.shape)
+
+
+def distinct_in_batch() -> int:
+    """Distinct slots in one batch of 32 drawn from 40 stored transitions."""
+    import torch
+
+    from dqn.replay import ReplayBuffer
+
+    # Each state holds its own slot number, so a batch tells which slots it came from.
+    buffer = ReplayBuffer(40, (1,), 32, state_dtype=torch.float32, seed=0)
+    for i in range(40):
+        buffer.store(_experience(torch.tensor([float(i)])))
+    states = buffer.sample_batch()[0]
+    return len(set(states[:, 0].tolist()))
+
+
+def fresh_states_shape() -> tuple[int, ...]:
+    return tuple(_pong_state_buffer(10, 2).states.shape)
+
+
+def bytes_per_transition() -> int:
+    """Bytes of one slot of a real Pong ReplayBuffer, over all five field tensors."""
+    from palace.demos.plumb_line import slot_bytes
+
+    return sum(slot_bytes(frames=4, side=84, state_dtype="uint8").values())
+
+
+def stored_max_after_sampling() -> int:
+    """Largest stored value after sample_batch divided the batch in place (still 255)."""
+    import torch
+
+    buffer = _pong_state_buffer(2, 2)
+    white = torch.full((4, 84, 84), 255, dtype=torch.uint8)
+    buffer.store(_experience(white))
+    buffer.store(_experience(white))
+    buffer.sample_batch()
+    return int(buffer.states.max())
+
+
+def binary_wins_in_batch() -> int:
+    """Rewarding transitions in one BinaryReplayBuffer batch of 32 (a stream with 1 win in 50)."""
+    from palace.demos.plumb_line import rewarding_shares
+
+    shares = rewarding_shares(stream_length=2000, win_rate=1 / POSITIVE_EVERY, loss_rate=0.0,
+                              batch_size=32, batches=1, seed=0)
+    return round(shares["binary"] * 32)
+
+
+def fill_twenty_percent() -> int:
+    """len() of a 200-slot buffer after AgentDQN.fill(percent=20) on CartPole."""
+    from palace.demos.plumb_line import fill_count
+
+    return fill_count(size=200, percent=20)

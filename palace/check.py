@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import difflib
 import re
+import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +39,7 @@ from palace.errors import PalaceError
 
 MIN_CARDS_PER_ROOM = 6
 MIN_PROMPTS_PER_CARD = 3
+SLOW_PREDICT_S = 1.0  # predict functions run when a prompt is shown: above this, say so
 SLUG = re.compile(r"[a-z0-9][a-z0-9-]*\Z")
 
 
@@ -47,6 +49,7 @@ class Report:
     rooms: int
     cards: int
     prompts: int
+    slow: list[tuple[str, float]] = field(default_factory=list)  # (compute ref, seconds)
 
     @property
     def ok(self) -> bool:
@@ -79,7 +82,8 @@ def check_content(root: Path) -> Report:
     ordered = sorted(unique.values(), key=lambda i: (i.path, i.line))
     cards = sum(len(r.cards) for r in palace.rooms) if palace else 0
     prompts = sum(len(c.prompts) for r in palace.rooms for c in r.cards) if palace else 0
-    return Report(ordered, len(palace.rooms) if palace else 0, cards, prompts)
+    slow = sorted(checker.slow, key=lambda item: -item[1])
+    return Report(ordered, len(palace.rooms) if palace else 0, cards, prompts, slow)
 
 
 def _unknown_keys(table: dict[str, Any], known: set[str], where: str,
@@ -103,6 +107,7 @@ class _Checker:
         self.kinds_used: set[str] = set()
         self.major_pegs: dict[str, str] | None = None
         self._ref_errors: dict[str, str] = {}
+        self.slow: list[tuple[str, float]] = []
 
     def add(self, path: str, line: int, message: str) -> None:
         self.issues.append(Issue(path, line, message))
@@ -293,6 +298,7 @@ class _Checker:
             return
         probe = Prompt(id=str(prompt.get("id")), card_id="", room_id="", kind="predict",
                        question="", compute=ref)
+        started = time.perf_counter()
         try:
             value = compute_prediction(probe)
         except PalaceError as exc:  # it does not resolve: the message names prompt and ref
@@ -301,6 +307,9 @@ class _Checker:
         except Exception as exc:
             self.add(shown, at("compute"), f"{where}: compute {ref} failed: {type(exc).__name__}: {exc}")
             return
+        seconds = time.perf_counter() - started
+        if seconds > SLOW_PREDICT_S:
+            self.slow.append((ref, seconds))
         if value is None:
             self.add(shown, at("compute"), f"{where}: compute {ref} returned no value")
 

@@ -88,3 +88,13 @@ def test_cli_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
     assert captured.err.strip().endswith("errors")
     assert main(["check", "--content", str(FIXTURES / "nowhere")]) == 2
     assert "not a content folder" in capsys.readouterr().err
+
+
+def test_slow_predict_functions_are_noted_not_failed(monkeypatch, capsys) -> None:
+    import palace.check
+
+    monkeypatch.setattr(palace.check, "SLOW_PREDICT_S", 0.0)  # every call counts as slow
+    report = check_content(GOOD)
+    assert report.ok and {ref for ref, _ in report.slow} == {"fixture_code:answer"}
+    assert main(["check", "--content", str(GOOD)]) == 0
+    assert "note: predict fixture_code:answer took" in capsys.readouterr().err

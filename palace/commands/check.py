@@ -22,5 +22,8 @@ def run(args: argparse.Namespace) -> int:
     report = check_content(root)
     for issue in report.issues:
         print(issue)
+    for ref, seconds in report.slow:  # not an error (timings vary with load), but worth fixing
+        print(f"note: predict {ref} took {seconds:.1f} s (a prompt waits for it; aim < 0.5 s)",
+              file=sys.stderr)
     print(report.summary(), file=sys.stdout if report.ok else sys.stderr)
     return 0 if report.ok else 1

@@ -82,6 +82,11 @@ async def test_a_close_answer_preselects_hard_and_shows_a_diff(palace_home):
         assert screen.selected == 2
         assert "close" in _text(screen, "#result") and "yours vs expected" in _text(
             screen, "#result")
+        await pilot.resize_terminal(50, 14)  # survives a small terminal and growing back
+        await pilot.pause()
+        assert screen.query_one("#rating").region.height >= 1
+        await pilot.resize_terminal(120, 40)
+        await pilot.pause()
         await pilot.press("enter")
         screen = await _ready(pilot)
         await pilot.press(*"0.99", "enter", "enter")

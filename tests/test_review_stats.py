@@ -122,3 +122,18 @@ async def test_the_stats_screen_shows_the_numbers(conn):
         assert f"Due today: {screen.stats.due_today}" in str(
             screen.query_one("#stats-summary").render())
         await pilot.press("escape")
+
+
+def test_leeches_are_exposed_for_the_card_screen(conn):
+    from palace.review.progress import is_leech, leech_ids
+
+    conn.execute("BEGIN IMMEDIATE")
+    conn.execute("INSERT INTO prompt_state VALUES ('table.fish.ear', 2, NULL, 1.0, 9.0, "
+                 "'2030-01-01T00:00:00.000000Z', '2026-01-01T00:00:00.000000Z', 20, 8, "
+                 "'2025-01-01T00:00:00.000000Z')")
+    conn.execute("COMMIT")
+    assert is_leech("table.fish.ear") and not is_leech("table.fish.peg84")
+    assert leech_ids() == {"table.fish.ear": 8}
+    stats = compute_stats(make_palace(), conn)
+    assert stats.leeches == [("table.fish.ear", 8)]
+    assert "table.fish.ear  (8 lapses)" in render_text(stats)

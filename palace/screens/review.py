@@ -9,6 +9,7 @@ last rating; Escape ends the sitting with a summary.
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 from rich.text import Text
@@ -57,10 +58,11 @@ class ReviewScreen(Screen):
     ReviewScreen #review-body { padding: 0 1; height: 1fr; }
     ReviewScreen #cue { color: $accent; text-style: bold; height: auto; }
     ReviewScreen #question { margin-top: 1; height: auto; }
-    ReviewScreen #lines { height: auto; margin-top: 1; color: $text-muted; }
+    ReviewScreen #lines-box { height: auto; max-height: 12; margin-top: 1; }
+    ReviewScreen #lines { height: auto; color: $text-muted; }
     ReviewScreen #answer { margin-top: 1; }
     ReviewScreen #result { height: auto; margin-top: 1; }
-    ReviewScreen #rating { height: auto; margin-top: 1; }
+    ReviewScreen #rating { dock: bottom; height: auto; padding: 0 1; background: $boost; }
     ReviewScreen #summary { height: auto; padding: 1 2; border: round $accent; }
     """
 
@@ -84,22 +86,25 @@ class ReviewScreen(Screen):
         self.phase = "loading"  # loading → asking → graded → … → done
         self.selected = 3
         self._views: dict[str, PromptView] = {}
+        self._prepare_lock = threading.Lock()  # project code (predict) runs one at a time
 
     def compose(self) -> ComposeResult:
         yield Header()
         with VerticalScroll(id="review-body"):
             yield Static("", id="cue")
             yield Static("Opening the review…", id="question")
-            yield Static("", id="lines")
+            with VerticalScroll(id="lines-box"):
+                yield Static("", id="lines")
             yield Input(placeholder="type your answer, Enter to check", id="answer")
             yield Static("", id="result")
-            yield Static("", id="rating")
             yield Static("", id="summary")
+        yield Static("", id="rating")  # outside the scroll: the 1–4 choice is always in view
         yield Footer()
 
     def on_mount(self) -> None:
         self.sub_title = "Review" + (f" · {self.scope}" if self.scope else "")
         self.query_one("#summary").display = False
+        self.query_one("#rating").display = False
         try:
             self.session = ReviewSession(self.app.palace, scope=self.scope,
                                          new_limit=self.new_limit)
@@ -130,12 +135,12 @@ class ReviewScreen(Screen):
         answer.disabled = True
         answer.placeholder = PLACEHOLDERS.get(prompt.kind, PLACEHOLDERS["recall"])
         self.query_one("#result", Static).update("")
-        self.query_one("#rating", Static).update("")
+        self.query_one("#rating", Static).display = False
         done, left = len(session.rated), len(session.queue)
         self.query_one("#cue", Static).update(f"{self._place(prompt)}    ({done} done, {left} to go)")
         self.query_one("#question", Static).update(Text(prompt.question))
         self.query_one("#lines", Static).update("")
-        if prompt.id in self._views:
+        if prompt.id in self._views:  # prepared ahead (or shown before an undo)
             self.show_view(self._views[prompt.id])
         else:
             self.query_one("#lines", Static).update("preparing…")
@@ -146,11 +151,24 @@ class ReviewScreen(Screen):
         room = palace.room(prompt.room_id)
         return f"Room {room.number} · {room.name} — {palace.card(prompt.card_id).object}"
 
+    def _prepared(self, prompt: Any) -> PromptView:
+        with self._prepare_lock:
+            if prompt.id not in self._views:
+                self._views[prompt.id] = prepare(self.app.palace, prompt)
+            return self._views[prompt.id]
+
     @work(thread=True, exclusive=True, group="prepare")
     def prepare_view(self, prompt: Any) -> None:
         """predict and cloze prompts run or read project code: keep it off the UI thread."""
-        view = prepare(self.app.palace, prompt)
+        view = self._prepared(prompt)
         self.app.call_from_thread(self.show_view, view)
+
+    @work(thread=True, exclusive=True, group="prefetch")
+    def prefetch(self, prompts: list[Any]) -> None:
+        """Prepare the next prompts while the learner answers this one (a predict can take
+        seconds the first time torch and the environment load)."""
+        for prompt in prompts:
+            self._prepared(prompt)
 
     def show_view(self, view: PromptView) -> None:
         session = self.session
@@ -170,6 +188,7 @@ class ReviewScreen(Screen):
         answer.focus()
         session.shown()
         self.phase = "asking"
+        self.prefetch(list(session.queue[1:3]))
 
     # -- answering and rating --------------------------------------------------------------
 
@@ -185,6 +204,7 @@ class ReviewScreen(Screen):
         self.query_one("#result", Static).update(self._result_text(grade))
         self._show_rating()
         self.set_focus(None)
+        self.query_one("#result").scroll_visible(animate=False)
 
     def _result_text(self, grade: Grade) -> Text:
         label, style = VERDICT_STYLE[grade.verdict]
@@ -207,8 +227,10 @@ class ReviewScreen(Screen):
             chosen = number == self.selected
             text.append(f" {number} {name} ", style="reverse bold" if chosen else "")
             text.append(" ")
-        text.append("  Enter accepts · u undoes the last rating", style="dim")
-        self.query_one("#rating", Static).update(text)
+        text.append("  Enter accepts · u undo", style="dim")
+        rating = self.query_one("#rating", Static)
+        rating.update(text)
+        rating.display = True
 
     def action_rate(self, rating: int) -> None:
         if self.phase != "graded" or self.session is None:
@@ -259,7 +281,7 @@ class ReviewScreen(Screen):
         lines.append("\nEscape or Enter to leave · u undoes the last rating")
         self.query_one("#answer").display = False
         self.query_one("#result", Static).update("")
-        self.query_one("#rating", Static).update("")
+        self.query_one("#rating", Static).display = False
         summary_box = self.query_one("#summary", Static)
         summary_box.update("\n".join(lines))
         summary_box.display = True

@@ -130,3 +130,14 @@ def test_predictions_match_the_code() -> None:
     assert p.target_trainable_tensors() == 0
     assert p.rmsprop_first_step() == pytest.approx(0.0025, rel=0.01)
     assert p.old_network_parameters() == 85_185_251
+
+
+def test_static_sizing_agrees_with_a_real_forward() -> None:
+    # The old architecture is sized without a forward pass; the same sizing applied to the real
+    # Nature network must reproduce what its real forward hooks record.
+    import torch
+
+    from palace.demos.drawing_compass import _layer_rows, seeded_network, static_layer_rows
+
+    net = seeded_network(0)
+    assert static_layer_rows(net, 2) == _layer_rows(net, torch.zeros(2, 4, 84, 84))

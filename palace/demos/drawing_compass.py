@@ -109,12 +109,48 @@ def old_network(device: str) -> Any:
     import torch
     from torch import nn
 
-    # Built directly on `device`: on "meta" no weight memory is ever allocated.
+    # Built directly on `device`: on "meta" no weight memory is ever allocated (its dense layer
+    # alone would take 340 MB). 84 → 78 → 74 → 72 with stride 1, so the flatten gives 32·72·72.
     with torch.device(device):
-        convs = nn.Sequential(nn.Conv2d(4, 128, 7), nn.ReLU(), nn.Conv2d(128, 64, 5), nn.ReLU(),
-                              nn.Conv2d(64, 32, 3), nn.ReLU(), nn.Flatten())
-        flat = convs(torch.zeros(1, 4, 84, 84)).shape[1]
-        return nn.Sequential(*convs, nn.Linear(flat, 512), nn.ReLU(), nn.Linear(512, 3))
+        return nn.Sequential(nn.Conv2d(4, 128, 7), nn.ReLU(), nn.Conv2d(128, 64, 5), nn.ReLU(),
+                             nn.Conv2d(64, 32, 3), nn.ReLU(), nn.Flatten(),
+                             nn.Linear(32 * 72 * 72, 512), nn.ReLU(), nn.Linear(512, 3))
+
+
+def static_layer_rows(model: Any, batch: int) -> tuple[list[list[Any]], int, int]:
+    """The rows of `_layer_rows` worked out from each layer's sizes, without running it.
+
+    For the "meta" model: torch's first forward on the meta device costs ~6 s of one-off set-up,
+    and its output is only the shape, which (in − kernel) / stride + 1 gives directly. The test
+    suite checks that this agrees with the real forward on the Nature network.
+    """
+    from torch import nn
+
+    shape = [batch, 4, 84, 84]
+    rows: list[list[Any]] = []
+    total_params = total_macs = 0
+    for name, module in model.named_children():
+        params = sum(p.numel() for p in module.parameters(recurse=False))
+        macs = 0
+        kind = type(module).__name__
+        if isinstance(module, nn.Conv2d):
+            (kh, kw), (sh, sw) = module.kernel_size, module.stride
+            shape = [batch, module.out_channels, (shape[2] - kh) // sh + 1, (shape[3] - kw) // sw + 1]
+            macs = shape[1] * shape[2] * shape[3] * module.in_channels * kh * kw
+            kind = f"Conv2d {module.out_channels}·{kh}×{kw}/{sh}"
+        elif isinstance(module, nn.Flatten):
+            flat = 1
+            for d in shape[1:]:
+                flat *= d
+            shape = [batch, flat]
+        elif isinstance(module, nn.Linear):
+            shape = [batch, module.out_features]
+            macs = module.in_features * module.out_features
+            kind = f"Linear {module.in_features:,} → {module.out_features:,}"
+        total_params += params
+        total_macs += macs
+        rows.append([name, kind, "[" + ", ".join(map(str, shape)) + "]", f"{params:,}", f"{macs:,}" if macs else "—"])
+    return rows, total_params, total_macs
 
 
 @demo("The network layer by layer: shapes, parameters, work")
@@ -124,10 +160,9 @@ def layer_shapes(
 ) -> list[Block]:
     """Pushes a batch of real Pong states through the real Network and records every layer.
 
-    "article-old" is the slow first design of the article; it is measured on torch's `meta`
-    device (shapes only, no memory), because its first dense layer alone has 85 million weights.
+    "article-old" is the slow first design of the article; it is built on torch's `meta` device
+    (no memory) and sized layer by layer, because its first dense layer alone has 85 million weights.
     """
-    import torch
 
     with one_torch_thread():
         if architecture == "nature":
@@ -135,8 +170,7 @@ def layer_shapes(
             x = state_batch(batch, 0)
             rows, params, macs = _layer_rows(model, x)
         else:
-            model = old_network("meta")
-            rows, params, macs = _layer_rows(model, torch.zeros(batch, 4, 84, 84, device="meta"))
+            rows, params, macs = static_layer_rows(old_network("meta"), batch)
     return [
         Table(["layer", "kind", "output shape", "parameters", "multiply-adds per state"], rows,
               title=f"{architecture}: input [{batch}, 4, 84, 84]"),

@@ -1,0 +1,124 @@
+"""Stone demos and predictions, on real Pong transitions and the real AgentDQN update."""
+
+from __future__ import annotations
+
+import pytest
+
+from palace.demos.base import DemoParamError, get_demo, room_demos
+from palace.demos.blocks import Series, Table, Text
+
+MODULE = "palace.demos.stone"
+
+
+def run(name: str, **params: object) -> list:
+    return get_demo(f"{MODULE}:{name}").run(**params)
+
+
+def of(blocks: list, kind: type) -> list:
+    return [b for b in blocks if isinstance(b, kind)]
+
+
+def summary(blocks: list) -> dict[str, str]:
+    return {row[0]: row[1] for row in of(blocks, Table)[0].rows}
+
+
+def test_room_has_its_four_demos() -> None:
+    names = [d.name for d in room_demos("stone")]
+    assert names == ["bellman_target", "loss_step", "mse_vs_huber", "target_sync"]
+
+
+@pytest.mark.parametrize("params", [{}, {"batch_size": "3", "seed": "5"}])
+def test_bellman_target_rows_add_up(params: dict) -> None:
+    from dqn.config import get_preset
+
+    blocks = run("bellman_target", **params)
+    table = of(blocks, Table)[0]
+    assert len(table.rows) == int(params.get("batch_size", 6))
+    gamma = get_preset("seed").gamma
+    for _, action, r, g, q_values, best, mask, y, y_done in table.rows:
+        assert action in ("NOOP", "DOWN", "UP")
+        assert float(g) == gamma
+        values = [float(v) for v in q_values.split()]
+        assert len(values) == 3  # one Q-value per reduced action
+        best_value = float(best.split()[0])
+        assert best_value == pytest.approx(max(values), abs=1e-3)
+        assert float(y) == pytest.approx(float(r) + gamma * best_value * float(mask), abs=1e-3)
+        assert float(y_done) == float(r)  # the mask leaves only the reward
+    assert "no_grad" in of(blocks, Text)[0].markdown
+
+
+def test_bellman_target_refuses_a_batch_larger_than_its_bound() -> None:
+    with pytest.raises(DemoParamError, match="batch_size"):
+        run("bellman_target", batch_size=17)
+
+
+def test_loss_step_keeps_the_target_frozen_and_reports_every_step() -> None:
+    blocks = run("loss_step")
+    facts = summary(blocks)
+    assert facts["largest change of any Q_target value"] == "0.0e+00"
+    curve = of(blocks, Series)[0]
+    assert curve.x == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    assert float(facts["loss before any step"]) == pytest.approx(curve.lines["loss"][0], rel=1e-3)
+
+
+def test_loss_step_with_sgd_falls_on_the_same_batch() -> None:
+    blocks = run("loss_step", optimizer="sgd", learning_rate="0.1", steps="3", loss="huber")
+    losses = of(blocks, Series)[0].lines["loss"]
+    assert len(losses) == 4
+    assert all(later < earlier for earlier, later in zip(losses, losses[1:], strict=False))
+    assert "down" in summary(blocks)["after 1 step"]
+
+
+def test_mse_vs_huber_curves_and_gradients() -> None:
+    blocks = run("mse_vs_huber")
+    loss, gradient = of(blocks, Series)[:2]
+    assert loss.x[0] == -4.0 and loss.x[-1] == 4.0 and len(loss.x) == 41
+    assert loss.lines["MSE"][-1] == pytest.approx(16.0)
+    assert loss.lines["Huber"][-1] == pytest.approx(3.5)  # |e| − ½ beyond 1
+    assert max(abs(g) for g in gradient.lines["Huber gradient"]) == pytest.approx(1.0)
+    assert gradient.lines["MSE gradient"][-1] == pytest.approx(8.0)  # 2e
+    on_batch = of(blocks, Table)[0].rows[0]
+    assert float(on_batch[2]) == pytest.approx(float(on_batch[1]) / 2, rel=1e-2)  # small errors
+
+
+def test_mse_vs_huber_small_errors_are_half_of_mse() -> None:
+    loss = of(run("mse_vs_huber", max_error="0.5", points="5"), Series)[0]
+    assert loss.lines["Huber"] == pytest.approx([m / 2 for m in loss.lines["MSE"]])
+
+
+def test_target_sync_gap_grows_then_resets() -> None:
+    from dqn.config import get_preset
+
+    blocks = run("target_sync")
+    gap = of(blocks, Series)[0]
+    assert [m[0] for m in gap.marks] == [4.0, 8.0, 12.0]
+    values = gap.lines["max |Q_online − Q_target|"]
+    for step, value in zip(gap.x, values, strict=True):
+        if step % 4 == 0:
+            assert value == 0.0
+        else:
+            assert value > 0.0
+    schedule = of(blocks, Table)[0]
+    seed, nature = get_preset("seed"), get_preset("nature")
+    assert schedule.rows[0][1] == f"episode {seed.target_update_interval}"
+    assert schedule.rows[1][3] == f"step {2 * nature.target_update_interval:,}"
+
+
+def test_target_sync_with_another_interval() -> None:
+    gap = of(run("target_sync", train_steps=6, sync_every=5, episode_steps=100), Series)[0]
+    assert [m[0] for m in gap.marks] == [5.0]
+    assert gap.lines["max |Q_online − Q_target|"][4] == 0.0
+
+
+def test_predictions_match_the_cards() -> None:
+    from palace.predictions import stone
+
+    assert stone.sampled_states_shape() == (8, 4, 84, 84)
+    assert stone.one_bellman_target() == 2.98
+    assert stone.one_bellman_target_done() == 1.0
+    assert stone.discount_after_100() == 0.366
+    assert stone.max_next_shape() == (6,)
+    assert stone.gathered_shape() == (6, 1)
+    assert stone.huber_at_three() == 2.5
+    assert stone.target_params_with_grad() == 0
+    assert stone.twin_gap_after_sync() == 0.0

@@ -172,3 +172,13 @@ def test_order_items_that_contain_commas_and_arrows():
     assert graders.grade_order(items, "skip; grayscale; q_online; stack").right
     swapped = "skip; grayscale; stack; q_online"
     assert graders.grade_order(items, swapped).verdict == "close"
+
+
+def test_keyboard_spellings_of_symbols_count():
+    assert graders.grade_recall(["84×84"], "84x84").right
+    assert graders.grade_recall(["−21", "minus 21"], "-21").right
+    assert graders.grade_recall(["100800", "100,800"], "100 800").right
+    assert not graders.grade_recall(["12"], "1 2").right
+    assert graders.grade_recall(["-21"], "- 21").right
+    assert graders.grade_recall(["1e-4"], "1 e-4").right
+    assert graders.grade_recall(["100800", "100,800"], "100,800").right

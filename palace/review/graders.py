@@ -70,9 +70,13 @@ def clean(text: object) -> str:
     return "".join(kept).strip()[:MAX_ANSWER_CHARS]
 
 
+# Symbols a keyboard types differently: '84x84' means '84×84', '-21' means '−21'.
+_KEYBOARD = str.maketrans({"×": "x", "−": "-", "’": "'", "‘": "'", "“": '"', "”": '"'})
+
+
 def normalise_text(text: object) -> str:
     """Case, spacing and punctuation do not count: 'Frame-skipping!' == 'frame skipping'."""
-    text = clean(text).casefold()
+    text = clean(text).casefold().translate(_KEYBOARD)
     text = "".join(" " if unicodedata.category(ch).startswith("P") else ch for ch in text)
     return " ".join(text.split())
 
@@ -91,9 +95,9 @@ def parse_number(text: object) -> float | None:
     scale = 1.0
     if s.endswith("%"):
         s, scale = s[:-1].strip(), 0.01
-    if _THOUSANDS.match(s):
-        s = s.replace(",", "")
-    s = s.replace(" ", "")
+    if _THOUSANDS.match(s) or _THOUSANDS.match(s.replace(" ", ",")):
+        s = s.replace(",", "").replace(" ", "")  # '1,000' and '100 800' are one number
+    s = re.sub(r"(?<=[\d.])\s+(?=[eE]|$)|(?<=[eE^*])\s+|^([-+])\s+", r"\1", s)
     value: float | None = None
     try:
         value = float(s)

@@ -9,7 +9,6 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import pytest
@@ -133,28 +132,27 @@ def test_an_empty_file_becomes_a_database(palace_home):
     assert conn.execute("PRAGMA user_version").fetchone()[0] == store.SCHEMA_VERSION
 
 
+_INSTANCE = """
+import sys
+from palace.review import scheduler, store
+conn = store.connect()
+sched = scheduler.make_scheduler(conn)
+for i in range(300):
+    scheduler.rate(conn, sched, f"{sys.argv[1]}.card.{i % 5}", 1 + i % 4)
+"""
+
+
 def test_two_instances_rating_at_once_do_not_corrupt_the_file(palace_home):
+    """Two processes (two app instances) write to one database at the same time."""
     store.connect().close()
-    errors: list[BaseException] = []
-
-    def worker(tag: str) -> None:
-        try:
-            conn = store.connect()
-            sched = scheduler.make_scheduler(conn)
-            for i in range(40):
-                scheduler.rate(conn, sched, f"{tag}.card.{i % 5}", 1 + i % 4)
-            conn.close()
-        except BaseException as exc:  # noqa: BLE001 - reported below
-            errors.append(exc)
-
-    threads = [threading.Thread(target=worker, args=(tag,)) for tag in ("one", "two")]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert not errors
+    env = {**os.environ, "PALACE_HOME": str(palace_home)}
+    procs = [subprocess.Popen([sys.executable, "-c", _INSTANCE, tag], env=env,
+                              stderr=subprocess.PIPE, text=True) for tag in ("one", "two")]
+    for proc in procs:
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 0, err
     conn = store.connect()
-    assert conn.execute("SELECT count(*) FROM reviews").fetchone()[0] == 80
+    assert conn.execute("SELECT count(*) FROM reviews").fetchone()[0] == 600
     assert conn.execute("SELECT count(*) FROM prompt_state").fetchone()[0] == 10
     assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
 

@@ -51,13 +51,16 @@ def render_to_text(blocks: Iterable[Block], width: int = 80, color: bool = False
     return console.file.getvalue()  # type: ignore[attr-defined]
 
 
-def _table(block: Table) -> RichTable:
-    table = RichTable(title=block.title or None, title_justify="left", header_style="bold")
+def _table(block: Table) -> RenderableType:
+    table = RichTable(header_style="bold")
     for column in block.columns:
         table.add_column(str(column), overflow="fold")
     for row in block.rows:
         table.add_row(*(str(cell) for cell in row))
-    return table
+    if not block.title:
+        return table
+    # The title on its own line: as a rich table title it would wrap to a narrow table's width.
+    return Group(RichText(block.title, style="bold"), table)
 
 
 def _image(block: Image, width: int) -> RenderableType:
@@ -86,9 +89,12 @@ def _series(block: Series, width: int) -> RenderableType:
     plot.theme("clear")
     for name, values in block.lines.items():
         plot.plot(list(block.x), list(values), label=name, marker="braille")
+    middle = (min(block.x) + max(block.x)) / 2 if block.x else 0.0
     for x, label in block.marks:
         plot.vline(x)
-        plot.text(label, x, _top(block))
+        # Labels right of the middle are written leftwards from their line, so they stay inside.
+        plot.text(f" {label} " if x <= middle else f"{label} ", x, _top(block),
+                  alignment="left" if x <= middle else "right")
     if block.title:
         plot.title(block.title)
     if block.x_label:

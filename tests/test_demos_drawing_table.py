@@ -132,6 +132,7 @@ def test_predictions_match_the_code() -> None:
     assert p.resized_pixel_count() == 7_056
     assert p.reset_state_shape() == (4, 84, 84)
     assert p.normalised_pixel_as_uint8() == 0
+    assert p.max_episode_frames() == 108_000
 
 
 def test_ball_position_on_an_empty_court() -> None:

@@ -58,3 +58,9 @@ def normalised_pixel_as_uint8() -> int:
     import torch
 
     return int((torch.tensor([200], dtype=torch.uint8).float() / 255.0).to(torch.uint8).item())
+
+
+def max_episode_frames() -> int:
+    """Emulator frames after which PongNoFrameskip-v4 truncates an episode: 108,000."""
+    with one_torch_thread():
+        return int(pong_env().unwrapped.ale.getInt("max_num_frames_per_episode"))

@@ -118,3 +118,10 @@ async def test_the_palace_app_opens_a_scoped_review_and_returns(palace_home):
         await pilot.press("escape")
         await pilot.pause()
         assert type(app.screen) is base
+        app.open_review(scope="stone.robot")  # again: its prompt is not due, so it is quizzed
+        screen = await _ready(pilot)
+        await pilot.press(*"3", "enter", "enter")
+        screen = await _ready(pilot)
+        await pilot.press("escape")
+        await pilot.pause()
+        assert type(app.screen) is base

@@ -167,3 +167,18 @@ def test_prepare_builds_what_each_kind_shows(conn):
     assert predict.grade_context["expected_value"] == 3
     peg = next(v for v in views.values() if v.prompt.kind == "peg")
     assert peg.grade_context["word_to_number"]("fire") == "84"
+
+
+def test_next_due_after_an_easy_rating(conn):
+    from palace.screens.review import describe_due
+
+    palace = make_palace()
+    session = ReviewSession(palace, conn, scope="table.hopscotch.skip")
+    assert session.next_due() is None
+    session.answer("4")
+    session.rate(4)  # Easy on a new prompt: days away, not back in this sitting
+    assert session.current is None
+    due = session.next_due()
+    assert due is not None and due - scheduler.now_utc() > timedelta(days=1)
+    assert describe_due(due).endswith("days")
+    assert describe_due(scheduler.now_utc() + timedelta(minutes=9, seconds=50)) == "in 10 min"

@@ -209,6 +209,13 @@ class ReviewSession:
         self.shown()
         return last.prompt
 
+    def next_due(self) -> datetime | None:
+        """When the soonest prompt of this scope falls due (None: nothing reviewed yet)."""
+        ids = {p.id for p in scope_prompts(self.palace, self.scope)}
+        dues = [row[1] for row in self.conn.execute("SELECT prompt_id, due FROM prompt_state")
+                if row[0] in ids]
+        return scheduler.from_text(min(dues)) if dues else None
+
     def summary(self) -> Summary:
         return Summary(reviewed=len(self.rated),
                        right=sum(1 for r in self.rated if r.grade is not None and r.grade.right),

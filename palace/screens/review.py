@@ -10,6 +10,7 @@ last rating; Escape ends the sitting with a summary.
 from __future__ import annotations
 
 import threading
+from datetime import UTC, datetime
 from typing import Any
 
 from rich.text import Text
@@ -49,6 +50,19 @@ def diff_text(grade: Grade) -> Text:
 def format_seconds(seconds: float) -> str:
     minutes, secs = divmod(int(round(seconds)), 60)
     return f"{minutes}:{secs:02d}"
+
+
+def describe_due(due: datetime) -> str:
+    """'now', 'in 9 min', 'in 5 h', 'in 3 days' (rounded, for the summary)."""
+    seconds = (due - datetime.now(UTC)).total_seconds()
+    if seconds <= 60:
+        return "now"
+    if seconds < 3600:
+        return f"in {round(seconds / 60)} min"
+    if seconds < 86400:
+        return f"in {round(seconds / 3600)} h"
+    days = round(seconds / 86400)
+    return f"in {days} day{'s' if days != 1 else ''}"
 
 
 class ReviewScreen(Screen):
@@ -278,6 +292,8 @@ class ReviewScreen(Screen):
                  f"Time: {format_seconds(summary.seconds)}"]
         if summary.remaining:
             lines.append(f"Still waiting: {summary.remaining}")
+        elif (due := session.next_due()) is not None:
+            lines.append(f"Next prompt due: {describe_due(due)}")
         lines.append("\nEscape or Enter to leave · u undoes the last rating")
         self.query_one("#answer").display = False
         self.query_one("#result", Static).update("")

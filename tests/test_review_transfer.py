@@ -136,3 +136,18 @@ def test_cli_refuses_a_foreign_database_in_one_line(palace_home, capsys):
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and "mv " in err, argv
     assert path.read_bytes() == before
+
+
+def test_cli_review_and_stats_arguments(palace_home, capsys):
+    assert cli.main(["review", "no-such-room"]) == 2
+    assert "nothing to review for 'no-such-room'" in capsys.readouterr().err
+    assert cli.main(["review", "--new-limit", "-3"]) == 2
+    assert "new-prompt limit -3" in capsys.readouterr().err
+    assert cli.main(["review", "--retention", "1.2"]) == 2
+    assert "desired retention 1.2" in capsys.readouterr().err
+    assert cli.main(["stats", "--weeks", "0"]) == 2
+    assert cli.main(["stats", "--weeks", "8"]) == 0
+    out = capsys.readouterr().out
+    assert "Due today: 0" in out and "Mastery per room" in out and "last 8 weeks" in out
+    assert cli.main(["export-anki", "deck.zip"]) == 2
+    assert ".apkg" in capsys.readouterr().err

@@ -93,7 +93,8 @@ def test_target_sync_gap_grows_then_resets() -> None:
     gap = of(blocks, Series)[0]
     assert [m[0] for m in gap.marks] == [4.0, 8.0, 12.0]
     values = gap.lines["max |Q_online − Q_target|"]
-    for step, value in zip(gap.x, values, strict=True):
+    assert gap.x[0] == 0.0 and values[0] == 0.0  # the twins start as copies
+    for step, value in zip(gap.x[1:], values[1:], strict=True):
         if step % 4 == 0:
             assert value == 0.0
         else:
@@ -102,12 +103,13 @@ def test_target_sync_gap_grows_then_resets() -> None:
     seed, nature = get_preset("seed"), get_preset("nature")
     assert schedule.rows[0][1] == f"episode {seed.target_update_interval}"
     assert schedule.rows[1][3] == f"step {2 * nature.target_update_interval:,}"
+    assert schedule.rows[0][2] == f"≈ step {seed.target_update_interval * 156:,}"
 
 
 def test_target_sync_with_another_interval() -> None:
     gap = of(run("target_sync", train_steps=6, sync_every=5, episode_steps=100), Series)[0]
     assert [m[0] for m in gap.marks] == [5.0]
-    assert gap.lines["max |Q_online − Q_target|"][4] == 0.0
+    assert gap.lines["max |Q_online − Q_target|"][5] == 0.0
 
 
 def test_predictions_match_the_cards() -> None:

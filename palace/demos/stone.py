@@ -285,7 +285,7 @@ def mse_vs_huber(max_error: Annotated[float, Range(0.5, 20.0)] = 4.0,
 @demo("When the target twin changes")
 def target_sync(train_steps: Annotated[int, Range(2, 30)] = 12,
                 sync_every: Annotated[int, Range(1, 30)] = 4,
-                episode_steps: Annotated[int, Range(10, 5000)] = 800) -> list[Block]:
+                episode_steps: Annotated[int, Range(10, 5000)] = 156) -> list[Block]:
     """Real gradient steps: the gap between the twins grows, and drops to zero at each sync."""
     import torch
 
@@ -296,7 +296,7 @@ def target_sync(train_steps: Annotated[int, Range(2, 30)] = 12,
         _, buffer, _ = pong_lab()
         probe = sample(buffer, 4, 1)[0]
         batches = [sample(buffer, 4, 100 + step) for step in range(train_steps)]
-        gaps, synced = [], []
+        gaps, synced = [0.0], [False]  # step 0: the twins start as copies
         try:
             for step, batch in enumerate(batches, start=1):
                 agent._train_q_online(FixedBatch(batch))
@@ -306,8 +306,8 @@ def target_sync(train_steps: Annotated[int, Range(2, 30)] = 12,
         finally:
             agent.config = seed_config()
 
-    marks = [(float(s), "sync") for s, hit in zip(range(1, train_steps + 1), synced, strict=True) if hit]
-    series = Series([float(s) for s in range(1, train_steps + 1)], {"max |Q_online − Q_target|": gaps},
+    marks = [(float(s), "sync") for s, hit in zip(range(train_steps + 1), synced, strict=True) if hit]
+    series = Series([float(s) for s in range(train_steps + 1)], {"max |Q_online − Q_target|": gaps},
                     title=f"twin gap on 4 probe states, copying every {sync_every} steps",
                     x_label="gradient step", y_label="gap", marks=marks)
 
@@ -325,7 +325,9 @@ def target_sync(train_steps: Annotated[int, Range(2, 30)] = 12,
     note = ("Between syncs Q-online learns and drifts away from its frozen twin; at a sync "
             "load_state_dict copies every weight and the gap is exactly 0. Counted in episodes, "
             "the seed preset's syncs move in steps whenever episodes get longer or shorter; the "
-            "paper (and the nature preset) count steps.")
+            "paper (and the nature preset) count steps. With the article's ~156 steps per Pong "
+            "episode, 65 episodes ≈ 10,000 steps: the paper's C. (The first RMSprop step is the "
+            "biggest: its running average of squared gradients starts at zero.)")
     if sync_every > train_steps:
         note += f" With sync_every {sync_every} > train_steps {train_steps} no copy happens at all."
     return [series, schedule, Text(note)]

@@ -20,7 +20,7 @@ from typing import Annotated, Any
 
 import numpy as np
 
-from palace.demos.base import Choice, Range, demo
+from palace.demos.base import Choice, DemoParamError, Range, demo
 from palace.demos.blocks import Block, Image, Series, Table, Text
 
 _lock = threading.RLock()
@@ -181,8 +181,9 @@ def rewarding_shares(stream_length: int, win_rate: float, loss_rate: float, batc
         binary.store(experience)
     half = binary.win_replay_buffer.batch_size
     if len(binary.win_replay_buffer) < half:
-        raise ValueError(f"only {wins} rewarding transitions: the binary buffer needs {half} "
-                         "for half a batch; raise win_rate or stream_length")
+        raise DemoParamError(f"win_rate = {win_rate:g}: only {wins} rewarding transitions in "
+                             f"{stream_length:,}, the win side needs {half} for half a batch; "
+                             "raise win_rate or stream_length")
     plain_share, binary_share = [], []
     for _ in range(batches):
         plain_share.append(float((plain.sample_batch()[2] > 0).float().mean()))

@@ -26,11 +26,24 @@ def _experience(state: Any, action: int = 0, reward: float = 0.0, done: bool = F
 
 
 def noop_share_at_epsilon_one() -> float:
-    """Share of NOOP among 3,000 fully random select_action calls, to one decimal."""
-    from palace.demos.plumb_line import count_actions
+    """Share of NOOP among 3,000 fully random select_action calls, to one decimal.
 
-    counts = count_actions(epsilon=1.0, draws=3000, seed=0)
-    return round(counts["by_action"]["NOOP"] / 3000, 1)
+    At ε = 1 the network is never asked, so a small MLP agent with Pong's action maps stands in
+    for the CNN one (building two Nature CNNs would be the slowest part, for nothing).
+    """
+    import gymnasium
+
+    from dqn.actions import ENV_ACTION_NAMES, map_env2model
+    from dqn.agent import AgentDQN
+    from palace.demos.plumb_line import seed_config
+
+    agent = AgentDQN(seed_config().with_overrides({"network": "mlp"}), (4,), 3)
+
+    class _Env:  # select_action only reads env.action_space
+        action_space = gymnasium.spaces.Discrete(len(ENV_ACTION_NAMES), seed=0)
+
+    picks = [map_env2model(agent.select_action(_Env, 1.0, None)) for _ in range(3000)]
+    return round(picks.count(0) / 3000, 1)
 
 
 def map_leftfire() -> int:

@@ -97,7 +97,7 @@ def test_a_bad_backup_is_one_line_error_and_changes_nothing(tmp_path):
 def test_the_anki_deck_is_a_zip_with_a_valid_collection(tmp_path):
     palace = make_palace()
     deck = tmp_path / "palace.apkg"
-    assert export_anki(palace, deck) == len(palace.prompts())
+    assert export_anki(palace, deck) == (len(palace.prompts()), [])
     with zipfile.ZipFile(deck) as archive:
         assert archive.testzip() is None
         assert "collection.anki2" in archive.namelist()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 HELP = "write the palace as an Anki deck: one note per prompt, story on the back, tagged by room"
 
@@ -18,6 +19,9 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.file.endswith(".apkg"):
         raise PalaceError(f"{args.file}: an Anki deck file must end in .apkg")
-    count = export_anki(load_palace(), args.file)
+    print("preparing the notes (predict prompts run the project's code)…", file=sys.stderr)
+    count, problems = export_anki(load_palace(), args.file)
+    for problem in problems:
+        print(f"palace: warning: left out {problem}", file=sys.stderr)
     print(f"wrote {count} notes to {args.file}")
     return 0

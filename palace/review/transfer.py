@@ -175,8 +175,6 @@ def _anki_answer(prompt: Any, view: Any) -> str:
     if prompt.kind == "cloze":
         return prompt.fragment
     if prompt.kind == "predict":
-        if "expected_value" not in view.grade_context:
-            return "(computed by the palace's code)"
         return graders.format_value(view.grade_context["expected_value"])
     if prompt.kind == "peg":
         word = view.grade_context.get("palace_word", "")
@@ -184,8 +182,12 @@ def _anki_answer(prompt: Any, view: Any) -> str:
     return ""
 
 
-def export_anki(palace: Any, path: str | os.PathLike[str]) -> int:
-    """The palace as an Anki deck: one note per prompt, story on the back, tagged by room."""
+def export_anki(palace: Any, path: str | os.PathLike[str]) -> tuple[int, list[str]]:
+    """The palace as an Anki deck: one note per prompt, story on the back, tagged by room.
+
+    Returns (notes written, problems): a prompt whose code cannot run (it cannot be asked in
+    the palace either) is left out and named in `problems`.
+    """
     import html
 
     import genanki
@@ -204,8 +206,12 @@ def export_anki(palace: Any, path: str | os.PathLike[str]) -> int:
             ".story{margin-top:1em;font-style:italic}pre{text-align:left;font-size:14px}")
     deck = genanki.Deck(ANKI_DECK_ID, palace.title)
     count = 0
+    problems: list[str] = []
     for prompt in palace.prompts():
         view = prepare(palace, prompt)
+        if view.problem:
+            problems.append(view.problem)
+            continue
         question = html.escape(prompt.question)
         if view.lines:
             question += "<pre>" + html.escape("\n".join(view.lines)) + "</pre>"
@@ -225,4 +231,4 @@ def export_anki(palace: Any, path: str | os.PathLike[str]) -> int:
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         raise PalaceError(f"{target}: cannot write the deck ({exc.strerror})") from None
-    return count
+    return count, problems

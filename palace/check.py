@@ -41,6 +41,7 @@ MIN_CARDS_PER_ROOM = 6
 MIN_PROMPTS_PER_CARD = 3
 SLOW_PREDICT_S = 1.0  # predict functions run when a prompt is shown: above this, say so
 SLUG = re.compile(r"[a-z0-9][a-z0-9-]*\Z")
+PEG_IN_TEXT = re.compile(r"([A-Za-z]+)\s*\((\d{1,2})\)")  # "binoculars of fire (84)"
 
 
 @dataclass
@@ -213,12 +214,29 @@ class _Checker:
         for number in card.get("pegs", []) if isinstance(card.get("pegs"), list) else []:
             if isinstance(number, str) and number not in self.pegs():
                 self.add(shown, at("pegs"), f"card {card_id}: peg {number!r} is not in major.toml")
+        self.check_peg_links(card_id, card, at, shown)
         prompts = [p for p in card.get("prompts", []) if isinstance(p, dict)]
         if len(prompts) < MIN_PROMPTS_PER_CARD:
             self.add(shown, at("id"), f"card {card_id} has {len(prompts)} prompts; "
                      f"at least {MIN_PROMPTS_PER_CARD} are needed")
         for pi, prompt in enumerate(prompts):
             self.check_prompt(card_id, card, ci, pi, prompt, lines, shown)
+
+    def check_peg_links(self, card_id: str, card: dict[str, Any], at: Callable, shown: str) -> None:
+        """A peg written into the card's text ("fire (84)") is listed in its `pegs`."""
+        from palace.major import word_to_number
+
+        listed = card.get("pegs") if isinstance(card.get("pegs"), list) else []
+        for key in ("story", "meaning", "why", "paper_check"):
+            text = card.get(key)
+            if not isinstance(text, str):
+                continue
+            for word, number in PEG_IN_TEXT.findall(text):
+                lowered = word.lower()
+                decodes = {word_to_number(lowered), word_to_number(lowered.removesuffix("s"))}
+                if number in decodes and number not in listed and number in self.pegs():
+                    self.add(shown, at(key), f"card {card_id}: {key} uses the peg {word!r} "
+                             f"({number}); list \"{number}\" in its pegs")
 
     def check_demo(self, ref: str, shown: str, line: int) -> None:
         from palace.demos.base import get_demo

@@ -151,3 +151,21 @@ def test_cli_review_and_stats_arguments(palace_home, capsys):
     assert "Due today: 0" in out and "Mastery per room" in out and "last 8 weeks" in out
     assert cli.main(["export-anki", "deck.zip"]) == 2
     assert ".apkg" in capsys.readouterr().err
+
+
+def test_anki_export_leaves_out_a_prompt_whose_code_is_broken(tmp_path):
+    from dataclasses import replace
+
+    from palace.content import Palace, Prompt
+
+    palace = make_palace()
+    room = palace.rooms[1]
+    card = room.cards[1]
+    broken = Prompt(id=f"{card.id}.broken", card_id=card.id, room_id=room.id, kind="predict",
+                    question="?", compute="palace.predictions.no_such_room:nothing")
+    card = replace(card, prompts=card.prompts + (broken,))
+    room = replace(room, cards=(room.cards[0], card))
+    palace = Palace(title=palace.title, rooms=(palace.rooms[0], room))
+    count, problems = export_anki(palace, tmp_path / "deck.apkg")
+    assert count == len(palace.prompts()) - 1
+    assert len(problems) == 1 and problems[0].startswith(f"{broken.id}: cannot be asked")

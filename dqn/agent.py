@@ -259,7 +259,7 @@ class AgentDQN:
                     self._update_q_target(self.step)
                 if per_step_epsilon:
                     self.epsilon = self._reduce_epsilon(self.epsilon)
-                yield StepEvent(self.step, self.episode, float(reward), loss, epsilon, self.frames)
+                yield StepEvent(self.step, self.episode, float(reward), loss, epsilon, self.frames, action)
                 state = next_state
                 if terminated or truncated:
                     break

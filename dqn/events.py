@@ -17,6 +17,7 @@ class StepEvent(NamedTuple):
     loss: float | None  # training loss of this step, None when no update ran
     epsilon: float  # ε used to pick this step's action
     frames: int  # raw emulator frames seen so far (agent steps × frames per step)
+    action: int = -1  # the env action played (added last so positional use stays valid)
 
 
 class EpisodeEvent(NamedTuple):

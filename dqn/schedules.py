@@ -34,7 +34,12 @@ def episodes_to_floor(epsilon0: float, epsilon_min: float, epsilon_decay: float)
     if epsilon_min <= 0:
         raise ValueError(f"epsilon_min must be > 0 for exponential decay, got {epsilon_min}")
     n = math.ceil(math.log(epsilon_min / epsilon0) / math.log(epsilon_decay))
-    # Guard the float rounding at the boundary: make sure n is the first index at the floor.
-    while n > 0 and epsilon0 * epsilon_decay ** (n - 1) <= epsilon_min:
-        n -= 1
-    return n
+    if n > 10_000_000:
+        return n  # the closed form; too long to replay step by step
+    # Replay the decay as training does it: repeated multiplication rounds differently from
+    # decayⁿ, and the count must match the episode where training really hits the floor.
+    epsilon, episodes = epsilon0, 0
+    while epsilon > epsilon_min:
+        epsilon = exponential_epsilon(epsilon, epsilon_min, epsilon_decay)
+        episodes += 1
+    return episodes

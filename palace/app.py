@@ -7,7 +7,11 @@ learner opens them, in thread workers, so the palace opens in well under a secon
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import os
+import sys
+from collections.abc import Iterator
 from typing import Any
 
 from textual.app import App
@@ -116,5 +120,39 @@ class PalaceApp(App):
 
 def run_app() -> int:
     """Open the palace in the terminal; returns the process exit status."""
-    PalaceApp().run()
+    app = PalaceApp()
+    with native_stderr_to_log():
+        app.run()
     return 0
+
+
+@contextlib.contextmanager
+def native_stderr_to_log() -> Iterator[None]:
+    """Send what C/C++ libraries write to file descriptor 2 into a log while the app runs.
+
+    ALE prints its banner straight to fd 2 when an environment is made (a demo, the game). Textual
+    draws on that same terminal, and the stray text (with its newline, which can scroll the
+    screen) leaves the display garbled. So fd 2 goes to `native-output.log` in the data folder,
+    and Textual keeps drawing on a duplicate of the real terminal.
+    """
+    original = sys.__stderr__
+    if original is None or not original.isatty():
+        yield
+        return
+    from palace.paths import data_dir
+
+    original.flush()
+    terminal_fd = os.dup(2)
+    terminal = os.fdopen(terminal_fd, "w", buffering=1, encoding=original.encoding,
+                         errors=original.errors)
+    log = open(data_dir() / "native-output.log", "ab")
+    os.dup2(log.fileno(), 2)
+    sys.__stderr__ = sys.stderr = terminal
+    try:
+        yield
+    finally:
+        terminal.flush()
+        os.dup2(terminal_fd, 2)
+        sys.__stderr__ = sys.stderr = original
+        terminal.close()
+        log.close()

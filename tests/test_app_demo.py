@@ -41,6 +41,14 @@ async def test_inputs_show_each_parameter_with_its_default_and_bounds(app):
                           "shape (curve | table)"]
         values = [i.value for i in panel.query(Input)]
         assert values == ["10", "0.9", "curve"]
+        # laid out one under the other, above the Run button (no overlap)
+        await pilot.press("d")
+        await finish(app, pilot)
+        tops = [row.region for row in panel.query(".param-row")]
+        run_button = panel.query_one("#demo-run").region
+        assert all(a.bottom <= b.y for a, b in zip(tops, tops[1:]))
+        assert tops[-1].bottom <= run_button.y
+        assert run_button.bottom <= panel.query_one("#demo-results").region.y
 
 
 async def test_run_key_runs_the_demo_and_draws_every_block(app):

@@ -49,3 +49,40 @@ def test_importing_the_app_module_is_light():
                             timeout=60)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "[]"
+
+
+NATIVE = """
+import os, sys
+from palace.app import native_stderr_to_log
+with native_stderr_to_log():
+    os.write(2, b"A.L.E banner from C++\\n")  # what a native library does
+    sys.__stderr__.write("drawn by the app\\n")
+    sys.__stderr__.flush()
+sys.stderr.write("after the app\\n")
+"""
+
+
+def test_native_writes_to_fd2_go_to_a_log_while_the_app_draws(palace_home):
+    """ALE's banner must not land on the screen Textual draws (it garbles the display)."""
+    import os
+    import pty
+
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-c", NATIVE], stdin=slave, stdout=slave,
+                            stderr=slave, env={**os.environ, "PALACE_HOME": str(palace_home)})
+    os.close(slave)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        seen += chunk
+    proc.wait(timeout=30)
+    os.close(master)
+    assert proc.returncode == 0, seen
+    assert b"drawn by the app" in seen and b"after the app" in seen
+    assert b"banner" not in seen
+    assert (palace_home / "native-output.log").read_bytes() == b"A.L.E banner from C++\n"

@@ -82,3 +82,14 @@ async def test_empty_view_draws_blank_lines():
         view.update(np.zeros((4, 4), dtype=np.uint8))
         await pilot.pause()
         assert view.image_cells == (20, 10)
+
+
+async def test_a_view_mounted_into_a_running_screen_draws_its_picture():
+    app = FrameApp(None)
+    async with app.run_test(size=(40, 12)) as pilot:
+        late = FrameView(np.full((8, 8, 3), 200, dtype=np.uint8))
+        late.styles.height = 4
+        await app.screen.mount(late)
+        await pilot.pause()
+        assert late.render_line(0).text.count("▀") == 8
+        assert late.image_cells == (8, 4)

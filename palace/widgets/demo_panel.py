@@ -62,6 +62,7 @@ class DemoPanel(Vertical):
 
     DEFAULT_CSS = """
     DemoPanel { height: auto; }
+    DemoPanel #demo-params { height: auto; }
     DemoPanel .param-row { height: auto; }
     DemoPanel .param-label { width: 34; padding: 1 1 0 0; }
     DemoPanel .param-input { width: 1fr; max-width: 30; }

@@ -44,6 +44,7 @@ class FrameView(Widget):
         self._pairs: np.ndarray | None = None  # packed colour pairs as last drawn
         self._rows: list[Strip] = []  # one strip per cell row of the picture
         self._layout: tuple[int, int, int, int] = (0, 0, 0, 0)  # cols, rows, left, top
+        self._drawn_for: Size | None = None  # the widget size the rows were made for
         self.frames_drawn = 0
         self.rows_repainted = 0  # cell rows repainted by the last update (for tests and bench)
         if pixels is not None:
@@ -67,12 +68,14 @@ class FrameView(Widget):
     def on_mount(self) -> None:
         self._redraw(full=True)
 
-    def _redraw(self, full: bool) -> None:
+    def _redraw(self, full: bool, repaint: bool = True) -> None:
         size: Size = self.size
+        self._drawn_for = size
         if self._pixels is None or size.width <= 0 or size.height <= 0:
             self._pairs, self._rows = None, []
             self._layout = (0, 0, 0, 0)
-            self.refresh()
+            if repaint:
+                self.refresh()
             return
         height, width = self._pixels.shape[:2]
         cols, rows = halfblock.fit_cells(height, width, size.width, size.height, self.pixel_aspect)
@@ -94,6 +97,8 @@ class FrameView(Widget):
         self._pairs = pairs
         self.frames_drawn += 1
         self.rows_repainted = len(changed)
+        if not repaint:
+            return
         if full:
             self.refresh()
         else:
@@ -102,6 +107,10 @@ class FrameView(Widget):
                 self.refresh(Region(left, top + row, cols, 1))
 
     def render_line(self, y: int) -> Strip:
+        if self._drawn_for != self.size:
+            # Sized after the last update (e.g. mounted into a laid-out screen): redo the layout
+            # now; the compositor is already painting every line, so no refresh is needed.
+            self._redraw(full=True, repaint=False)
         width = self.size.width
         cols, rows, left, top = self._layout
         blank_style = self.rich_style

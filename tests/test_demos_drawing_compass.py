@@ -22,9 +22,9 @@ def text(blocks: list) -> str:
     return "\n".join(b.markdown for b in blocks if isinstance(b, Text))
 
 
-def test_room_has_its_four_demos() -> None:
+def test_room_has_its_five_demos() -> None:
     names = [d.name for d in room_demos("drawing-compass")]
-    assert names == ["layer_shapes", "max_argmax_dims", "gather_actions", "twin_networks"]
+    assert names == ["layer_shapes", "max_argmax_dims", "gather_actions", "relu_and_raw_q", "twin_networks"]
 
 
 def test_layer_shapes_of_the_nature_network() -> None:
@@ -83,6 +83,19 @@ def test_gather_equals_indexing() -> None:
             assert float(row[3]) == float(row[4]) == q[action]
         assert "agree: **True**" in text(blocks)
     assert dict((r[0], r[1]) for r in shapes.rows)["actions.unsqueeze(1)"] == "[10, 1]"
+
+
+def test_relu_zeroes_negatives_and_the_output_stays_raw() -> None:
+    for params in ({}, {"batch": 2, "seed": 4}):
+        relus, outputs = tables(run("relu_and_raw_q", **params))
+        assert [r[0] for r in relus.rows] == ["relu1", "relu2", "relu3", "relu4"]
+        for name, negatives, zero_share, lowest_in, lowest_out in relus.rows:
+            assert float(lowest_in) < 0 and float(lowest_out) == 0.0
+            assert 0 < int(zero_share.rstrip("%")) < 100
+        assert len(outputs.rows) == params.get("batch", 6)
+        for row in outputs.rows:
+            assert sum(float(v) for v in row[2].split()) == pytest.approx(1.0, abs=0.002)
+        assert any(float(v) < 0 for row in outputs.rows for v in row[1].split())  # raw Q can be < 0
 
 
 def test_twin_networks_equal_apart_equal() -> None:

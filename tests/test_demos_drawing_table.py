@@ -27,9 +27,9 @@ def text(blocks: list) -> str:
     return "\n".join(b.markdown for b in blocks if isinstance(b, Text))
 
 
-def test_room_has_its_four_demos() -> None:
+def test_room_has_its_five_demos() -> None:
     names = [d.name for d in room_demos("drawing-table")]
-    assert names == ["preprocessing_steps", "skip_frames", "frame_stack", "action_space"]
+    assert names == ["preprocessing_steps", "skip_frames", "frame_stack", "action_space", "reward_signal"]
 
 
 def test_preprocessing_steps_counts_pixels_of_a_real_frame() -> None:
@@ -111,11 +111,26 @@ def test_action_space_other_values() -> None:
     assert sum(r[1] for r in tables(blocks)[1].rows) == 10
 
 
+def test_reward_signal_of_a_random_agent() -> None:
+    from palace.demos.blocks import Series
+
+    for params in ({}, {"steps": 40, "seed": 3}):
+        blocks = run("reward_signal", **params)
+        series = next(b for b in blocks if isinstance(b, Series))
+        steps, frames, won, lost, silent = tables(blocks)[0].rows[0]
+        assert steps == params.get("steps", 30) and frames == 20 * steps
+        assert won + lost + silent == steps and lost >= 1  # a random agent loses points quickly
+        assert set(series.lines["reward"]) <= {-1.0, 0.0, 1.0}
+        assert series.lines["running total"][-1] == won - lost
+        assert len(series.marks) == won + lost
+
+
 @pytest.mark.parametrize(("name", "params"), [
     ("skip_frames", {"skip": 13}),
     ("preprocessing_steps", {"interpolation": "bicubic"}),
     ("frame_stack", {"steps": -1}),
     ("action_space", {"draws": "many"}),
+    ("reward_signal", {"steps": 61}),
 ])
 def test_bad_values_are_refused_with_a_message(name: str, params: dict) -> None:
     with pytest.raises(DemoParamError, match=next(iter(params))):

@@ -249,6 +249,49 @@ def gather_actions(
     ]
 
 
+@demo("ReLU at work, and why the output stays raw")
+def relu_and_raw_q(
+    batch: Annotated[int, Range(1, 16)] = 6,
+    seed: Annotated[int, Range(0, 10_000)] = 0,
+) -> list[Block]:
+    """How many values each ReLU zeroes on real Pong states, then raw Q-values next to a softmax."""
+    import torch
+    from torch import nn
+
+    with one_torch_thread():
+        net = seeded_network(seed)
+        seen: list[list[Any]] = []
+
+        def hook(name: str) -> Any:
+            def record(module: nn.Module, inputs: tuple[Any, ...], output: Any) -> None:
+                before = inputs[0]
+                seen.append([name, f"{int((before < 0).sum()):,} of {before.numel():,}",
+                             f"{float((output == 0).float().mean()):.0%}", f"{float(before.min()):+.3f}",
+                             f"{float(output.min()):+.3f}"])
+            return record
+
+        handles = [m.register_forward_hook(hook(n)) for n, m in net.named_children() if isinstance(m, nn.ReLU)]
+        try:
+            with torch.no_grad():
+                q = net(state_batch(batch, seed))
+        finally:
+            for h in handles:
+                h.remove()
+        probabilities = torch.softmax(q, dim=1)
+    rows = [[f"state {i}", "  ".join(f"{v:+.4f}" for v in q[i].tolist()),
+             "  ".join(f"{v:.3f}" for v in probabilities[i].tolist())] for i in range(batch)]
+    negative = int((q < 0).sum())
+    return [
+        Table(["ReLU", "negative inputs", "outputs that are 0", "lowest input", "lowest output"], seen,
+              title=f"Four ReLUs on {batch} real Pong state{'s' if batch > 1 else ''}"),
+        Table(["", "raw Q-values (NOOP DOWN UP)", "softmax of them (what NOT to output)"], rows,
+              title="The output layer has no activation"),
+        Text(f"Every negative input of a ReLU leaves as 0 and its lowest output is 0. The last layer is left "
+             f"raw: {negative} of the {q.numel()} Q-values here are negative, as returns may be. A softmax "
+             "would force every row to sum to 1, a scale that no Bellman target y = r + γ·max Q(s′, a′) obeys."),
+    ]
+
+
 def fresh_agent(learning_rate: float, batch: int, seed: int) -> tuple[Any, Any]:
     """A real AgentDQN of the seed preset and a ReplayBuffer holding the real transition pool.
 

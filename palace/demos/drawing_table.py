@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import numpy as np
 
 from palace.demos.base import Choice, Range, demo
-from palace.demos.blocks import Block, Image, Table, Text
+from palace.demos.blocks import Block, Image, Series, Table, Text
 
 if TYPE_CHECKING:
     import gymnasium
@@ -262,4 +262,41 @@ def action_space(
         Text("Each pair of actions produces the same frames on the real emulator, so the model only "
              "needs NOOP, DOWN (env LEFT, 3) and UP (env RIGHT, 2). A random env action still lands on "
              "each of the three about a third of the time."),
+    ]
+
+
+@demo("The reward signal of a random agent")
+def reward_signal(
+    steps: Annotated[int, Range(5, 40)] = 30,
+    seed: Annotated[int, Range(0, 10_000)] = 0,
+) -> list[Block]:
+    """A random agent plays `steps` agent steps through the real wrapper; every reward it gets."""
+    import random
+
+    from dqn.actions import MODEL_ACTIONS
+
+    picker = random.Random(seed)
+    rewards: list[float] = []
+    with one_torch_thread():
+        prep = wrapper()
+        _, info = prep.reset()
+        start = info.get("episode_frame_number", 0)
+        for _ in range(steps):
+            _, reward, terminated, truncated, info = prep.step(picker.choice(MODEL_ACTIONS))
+            rewards.append(reward)
+            if terminated or truncated:
+                break
+        frames = info.get("episode_frame_number", 0) - start
+    total = [sum(rewards[: i + 1]) for i in range(len(rewards))]
+    won = sum(r > 0 for r in rewards)
+    lost = sum(r < 0 for r in rewards)
+    marks = [(float(i + 1), "+1" if r > 0 else "−1") for i, r in enumerate(rewards) if r != 0]
+    return [
+        Series([float(i + 1) for i in range(len(rewards))], {"reward": rewards, "running total": total},
+               title="Reward per agent step", x_label="agent step", y_label="reward", marks=marks),
+        Table(["agent steps", "emulator frames", "points won (+1)", "points lost (−1)", "silent steps (0)"],
+              [[len(rewards), frames, won, lost, len(rewards) - won - lost]], title="What the environment said"),
+        Text("The environment only speaks when a point is scored: +1 for us, −1 for the opponent, and 0 on "
+             "every other step. Nobody says which of the many earlier moves lost the point; learning to "
+             "connect a late reward to the actions that caused it is the agent's job."),
     ]

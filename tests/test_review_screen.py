@@ -26,7 +26,9 @@ async def _ready(pilot) -> ReviewScreen:
 
 
 def _text(screen: ReviewScreen, selector: str) -> str:
-    return str(screen.query_one(selector).render())
+    widget = screen.query_one(selector)
+    content = widget.content  # what the Static was last given
+    return getattr(content, "code", None) or str(widget.render())  # Syntax keeps it in .code
 
 
 async def test_a_full_review_answer_rate_undo_finish(palace_home):

@@ -13,6 +13,7 @@ import threading
 from datetime import UTC, datetime
 from typing import Any
 
+from rich.syntax import Syntax
 from rich.text import Text
 from textual import on, work
 from textual.app import App, ComposeResult
@@ -186,7 +187,8 @@ class ReviewScreen(Screen):
 
     def show_view(self, view: PromptView) -> None:
         session = self.session
-        if session is None or session.current is None or session.current.id != view.prompt.id:
+        if (session is None or self.phase == "done" or session.current is None
+                or session.current.id != view.prompt.id):
             return  # the learner moved on (undo, finish) while it was being prepared
         self._views[view.prompt.id] = view
         if view.problem:
@@ -195,7 +197,12 @@ class ReviewScreen(Screen):
             self.next_prompt()
             return
         self.view = view
-        self.query_one("#lines", Static).update(Text("\n".join(view.lines)))
+        code = "\n".join(view.lines)
+        if view.prompt.kind == "cloze":
+            self.query_one("#lines", Static).update(Syntax(code, "python", theme="ansi_dark",
+                                                           background_color="default"))
+        else:
+            self.query_one("#lines", Static).update(Text(code))
         answer = self.query_one("#answer", Input)
         answer.display = True
         answer.disabled = False

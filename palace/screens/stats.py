@@ -13,22 +13,12 @@ from textual.binding import Binding
 from textual.containers import VerticalScroll
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Static
+from textual_plotext import PlotextPlot
 
 from palace.review import scheduler as sched
 from palace.review.stats import HEAT, Stats, bar, heat_level, heatmap_grid
 
 HEAT_STYLES = ["", "green4", "green3", "green1", "bold bright_green"]
-
-
-def forecast_table(stats: Stats) -> Table:
-    table = Table(title="Due in the next 14 days", title_justify="left", box=None,
-                  show_header=False, padding=(0, 1))
-    peak = max(stats.forecast) or 1
-    for i, count in enumerate(stats.forecast):
-        day = stats.today + timedelta(days=i)
-        label = "today" if i == 0 else day.strftime("%a %d %b")
-        table.add_row(label, str(count), Text(bar(count / peak, 30), style="cyan"))
-    return table
 
 
 def heatmap_text(stats: Stats, weeks: int) -> Text:
@@ -83,6 +73,24 @@ def leeches_text(stats: Stats) -> Text:
     return text
 
 
+class ForecastPlot(PlotextPlot):
+    """Prompts due per day for the next 14 days, as a terminal bar chart."""
+
+    DEFAULT_CSS = "ForecastPlot { height: 12; width: 1fr; }"
+
+    def show(self, stats: Stats) -> None:
+        plt = self.plt
+        plt.clear_figure()
+        labels = ["today"] + [(stats.today + timedelta(days=i)).strftime("%d")
+                              for i in range(1, len(stats.forecast))]
+        plt.bar(labels, stats.forecast, marker="sd")
+        peak = max(stats.forecast)
+        step = max(1, -(-peak // 4))  # at most ~5 whole-number ticks: counts are integers
+        plt.yticks(list(range(0, peak + step, step)))
+        plt.title("Due in the next 14 days")
+        self.refresh()
+
+
 class StatsScreen(Screen):
     """Review statistics, computed in a worker from the review database."""
 
@@ -102,7 +110,7 @@ class StatsScreen(Screen):
         yield Header()
         with VerticalScroll(id="stats-body"):
             yield Static("Counting reviews…", id="stats-summary", classes="stats-part")
-            yield Static("", id="stats-forecast", classes="stats-part")
+            yield ForecastPlot(id="stats-plot", classes="stats-part")
             yield Static("", id="stats-heatmap", classes="stats-part")
             yield Static("", id="stats-mastery", classes="stats-part")
             yield Static("", id="stats-leeches", classes="stats-part")
@@ -135,7 +143,7 @@ class StatsScreen(Screen):
     def show_stats(self, stats: Stats) -> None:
         self.stats = stats
         self.query_one("#stats-summary", Static).update(summary_text(stats))
-        self.query_one("#stats-forecast", Static).update(forecast_table(stats))
+        self.query_one("#stats-plot", ForecastPlot).show(stats)
         self.query_one("#stats-heatmap", Static).update(heatmap_text(stats, self.weeks))
         self.query_one("#stats-mastery", Static).update(Group(mastery_table(stats)))
         self.query_one("#stats-leeches", Static).update(leeches_text(stats))

@@ -29,27 +29,25 @@ BALL_RGB = (236, 236, 236)
 # The ball is served about 60 emulator frames after a reset; before that the court is empty.
 FIRST_BALL_FRAME = 60
 
-_env_lock = threading.Lock()
+_env_lock = threading.RLock()  # re-entrant: a helper may nest inside a demo
 _raw_env: gymnasium.Env | None = None
 
 
 def pong_env() -> gymnasium.Env:
-    """The shared raw Pong emulator (no wrapper), created on first use. Hold `env_lock()`."""
+    """The shared raw Pong emulator (no wrapper), created on first use. Use it under `one_torch_thread()`."""
     global _raw_env
     if _raw_env is None:
         import ale_py
         import gymnasium
 
+        # ALE's start-up banner is written straight to the terminal, under the TUI's feet.
+        ale_py.ALEInterface.setLoggerMode(ale_py.LoggerMode.Error)
         gymnasium.register_envs(ale_py)
         _raw_env = gymnasium.make(ENV_ID)
         # Seed once: a seeded reset reloads the ROM (~0.2 s). PongNoFrameskip-v4 has no sticky
         # actions, so every later plain reset() replays exactly the same game.
         _raw_env.reset(seed=0)
     return _raw_env
-
-
-def env_lock() -> threading.Lock:
-    return _env_lock
 
 
 @contextlib.contextmanager

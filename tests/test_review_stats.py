@@ -137,3 +137,23 @@ def test_leeches_are_exposed_for_the_card_screen(conn):
     stats = compute_stats(make_palace(), conn)
     assert stats.leeches == [("table.fish.ear", 8)]
     assert "table.fish.ear  (8 lapses)" in render_text(stats)
+
+
+async def test_the_stats_screen_with_no_history_yet(palace_home):
+    from textual.app import App
+
+    from palace.screens.stats import StatsScreen
+
+    class StatsApp(App):
+        def on_mount(self) -> None:
+            self.palace = make_palace()
+            self.push_screen(StatsScreen())
+
+    app = StatsApp()
+    async with app.run_test(size=(80, 24)) as pilot:
+        await app.workers.wait_for_complete()
+        await pilot.pause()
+        assert "Due today: 0" in app.export_screenshot().replace("&#160;", " ")
+        await pilot.resize_terminal(60, 16)
+        await pilot.pause()
+        assert app.screen.stats is not None

@@ -190,3 +190,30 @@ def test_sigkill_mid_session_loses_no_committed_rating(palace_home):
     for prompt_id, reps in conn.execute("SELECT prompt_id, reps FROM prompt_state"):
         n = conn.execute("SELECT count(*) FROM reviews WHERE prompt_id = ?", (prompt_id,))
         assert n.fetchone()[0] == reps
+
+
+def test_our_mark_without_our_tables_is_refused_untouched(palace_home):
+    path = store.db_path()
+    conn = sqlite3.connect(path)
+    conn.execute(f"PRAGMA application_id = {store.APPLICATION_ID}")
+    conn.execute(f"PRAGMA user_version = {store.SCHEMA_VERSION}")
+    conn.execute("CREATE TABLE something_else (x)")
+    conn.commit()
+    conn.close()
+    _refused(path, "missing tables")
+
+
+def test_a_failed_migration_changes_nothing(palace_home, monkeypatch):
+    path = store.db_path()
+    _make_v1(path)
+    monkeypatch.setattr(store, "MIGRATIONS", [store.MIGRATIONS[0], store.MIGRATIONS[1]
+                                              + ";\nTHIS IS NOT SQL"])
+    before = path.read_bytes()
+    with pytest.raises(PalaceError, match="cannot prepare"):
+        store.connect()
+    monkeypatch.undo()
+    assert store.inspect(path) == 1  # still v1, history intact
+    conn = sqlite3.connect(path)
+    assert conn.execute("SELECT count(*) FROM reviews").fetchone()[0] == 3
+    conn.close()
+    assert len(path.read_bytes()) == len(before)

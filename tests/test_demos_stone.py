@@ -91,11 +91,11 @@ def test_target_sync_gap_grows_then_resets() -> None:
 
     blocks = run("target_sync")
     gap = of(blocks, Series)[0]
-    assert [m[0] for m in gap.marks] == [4.0, 8.0, 12.0]
+    assert [m[0] for m in gap.marks] == [3.0, 6.0]
     values = gap.lines["max |Q_online − Q_target|"]
     assert gap.x[0] == 0.0 and values[0] == 0.0  # the twins start as copies
     for step, value in zip(gap.x[1:], values[1:], strict=True):
-        if step % 4 == 0:
+        if step % 3 == 0:
             assert value == 0.0
         else:
             assert value > 0.0

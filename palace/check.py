@@ -184,7 +184,8 @@ class _Checker:
                     problem = placeholder_problem(match)
                     if problem:
                         self.add(shown, at(key), problem)
-                if key in ("story", "meaning", "why", "question", "object", "concept", "intro") \
+                if key in ("name", "topic", "intro", "object", "concept", "story", "meaning", "why",
+                           "question") \
                         and not text.strip():
                     self.add(shown, at(key), f"{key} is empty")
 
@@ -202,7 +203,7 @@ class _Checker:
                      "(lowercase letters, digits, dashes)")
         self.check_text(card, at, shown)
         code = card.get("code", [])
-        if not code:
+        if code == []:
             self.add(shown, at("code" if "code" in card else "id"),
                      f"card {card_id}: no code reference (every card points at its live code)")
         for ref in code if isinstance(code, list) else []:
@@ -258,7 +259,7 @@ class _Checker:
             return  # the loader reported it
         if not (prompt_id.startswith(card_id + ".") and SLUG.match(prompt_id[len(card_id) + 1:])):
             self.add(shown, at("id"), f"prompt id {prompt_id!r} must be '{card_id}.<slug>'")
-        if kind not in PROMPT_FIELDS:
+        if not isinstance(kind, str) or kind not in PROMPT_FIELDS:
             return  # the loader reported it
         self.kinds_used.add(kind)
         where = f"prompt {prompt_id}"
@@ -298,7 +299,8 @@ class _Checker:
         ref, fragment = prompt.get("code"), prompt.get("fragment")
         if not isinstance(ref, str) or not isinstance(fragment, str):
             return
-        if ref not in (card.get("code") or []):
+        card_code = card.get("code") if isinstance(card.get("code"), list) else []
+        if ref not in card_code:
             self.add(shown, at("code"), f"{where}: code {ref!r} is not one of the card's code refs")
         if not fragment.strip():
             self.add(shown, at("fragment"), f"{where}: fragment is empty")

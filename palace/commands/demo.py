@@ -15,7 +15,9 @@ ROOM is a room id (stone) or its number on the route (4). Without NAME every dem
 runs with its defaults. Set parameters as KEY=VALUE after NAME, or with -p KEY=VALUE:
   palace demo 1 skip_frames skip=6
   palace demo drawing-table skip_frames -p skip=6
-`palace demo --list` shows every room's demos with their parameters, bounds and defaults."""
+`palace demo --list` shows every room's demos with their parameters, bounds and defaults.
+Images are half-block cells coloured by the terminal; when the output is piped, colours are
+dropped unless FORCE_COLOR=1 is set."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

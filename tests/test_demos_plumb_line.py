@@ -27,10 +27,10 @@ def table(blocks, index: int = 0) -> Table:
     return [b for b in blocks if isinstance(b, Table)][index]
 
 
-def test_room_has_its_five_demos_in_order():
+def test_room_has_its_six_demos_in_order():
     names = [d.name for d in room_demos("plumb-line")]
     assert names == ["epsilon_greedy_counts", "buffer_memory", "sampling_speed", "binary_buffer",
-                     "experience_tuple"]
+                     "experience_tuple", "fill_buffer"]
 
 
 def test_importing_the_room_stays_cheap():
@@ -173,6 +173,27 @@ def test_experience_tuple_down_maps_back_and_bad_action_is_refused():
     assert "map_env2model(3) = 1" in rows["a (action)"][1]
     with pytest.raises(DemoParamError, match="action = 'FIRE' is not one of: NOOP, DOWN, UP"):
         run("experience_tuple", action="FIRE")
+
+
+# ---------------------------------------------------------------- fill_buffer
+
+
+def test_fill_buffer_stores_the_percent_of_capacity_from_real_pong():
+    blocks = run("fill_buffer")
+    text = text_of(blocks)
+    assert "stored **40 transitions** (int(200 × 20 / 100))" in text
+    assert "False before, **True** after" in text
+    rows = table(blocks).rows
+    assert [r[0] for r in rows] == ["NOOP", "DOWN", "UP"]
+    assert sum(r[1] for r in rows) == 40
+    assert all(r[1] > 0 for r in rows)  # random play tries every action
+
+
+def test_fill_buffer_zero_percent_and_bounds():
+    blocks = run("fill_buffer", percent=0, buffer_size=10)
+    assert "stored **0 transitions**" in text_of(blocks)
+    with pytest.raises(DemoParamError, match="percent"):
+        run("fill_buffer", percent=120)
 
 
 # ---------------------------------------------------------------- predictions

@@ -443,3 +443,37 @@ def experience_tuple(action: Annotated[str, Choice(*MODEL_ACTION_CHOICES)] = "UP
         Image(picture, title="s: four frames, then s′: four frames",
               caption="left 4 = state, right 4 = next state, each 84×84"),
     ]
+
+
+@demo("Filling the buffer with random play")
+def fill_buffer(percent: Annotated[float, Range(0.0, 100.0)] = 20.0,
+                buffer_size: Annotated[int, Range(10, 500)] = 200) -> list[Block]:
+    """Run the real AgentDQN.fill on Pong into a fresh ReplayBuffer and look at what it stored."""
+    from dqn.actions import map_env2model
+    from dqn.replay import ReplayBuffer
+
+    agent = shared_agent()
+    with one_torch_thread():
+        env = _pong_env()
+        buffer = ReplayBuffer(buffer_size, (4, 84, 84), 32, map_env2model=map_env2model, seed=0)
+        enough_before = buffer.enough()
+        started = time.perf_counter()
+        stored = agent.fill(env, buffer, percent=percent)
+        seconds = time.perf_counter() - started
+        n = len(buffer)
+        model_actions = [map_env2model(a) for a in buffer.actions[:n].tolist()]
+        rewards = buffer.rewards[:n]
+        episode_ends = int(buffer.done[:n].sum())
+    per_action = [model_actions.count(i) for i in range(len(MODEL_ACTION_CHOICES))]
+    rows = [[name, count, f"{count / n:.1%}" if n else "-"]
+            for name, count in zip(MODEL_ACTION_CHOICES, per_action, strict=True)]
+    return [
+        Text(f"`fill(percent={percent:g})` on a {buffer_size:,}-slot buffer stored **{stored:,} "
+             f"transitions** (int({buffer_size:,} × {percent:g} / 100)) in {seconds:.2f} s of real "
+             f"Pong, {episode_ends} episode end(s) among them. `enough()` for a batch of 32: "
+             f"{enough_before} before, **{buffer.enough()}** after."),
+        Table(["model action", "stored", "share"], rows, title="Random actions in the buffer"),
+        Text(f"Rewards in the pre-fill: **{int((rewards > 0).sum())}** points won (cnt_rewards = "
+             f"{buffer.cnt_rewards}), {int((rewards < 0).sum())} points lost, the rest 0. Random "
+             "play rarely scores, which is why the first batches are mostly zeros."),
+    ]

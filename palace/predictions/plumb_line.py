@@ -54,16 +54,21 @@ def map_leftfire() -> int:
 
 
 def greedy_q_shape() -> tuple[int, ...]:
-    """Shape of q_online's output on one state prepared the way select_action prepares it."""
+    """Shape of the Q-values for one state, prepared the way select_action prepares it.
+
+    Builds one seed-preset Q-network (q_online's architecture) rather than a whole agent: the
+    shape is the same and the prompt does not wait for a second network and an optimizer.
+    """
     import torch
 
-    from palace.demos.plumb_line import shared_agent, shared_pong_state
+    from dqn.network import build_network
+    from palace.demos.plumb_line import one_torch_thread, seed_config
 
-    agent = shared_agent()
-    state = shared_pong_state()
-    with torch.no_grad():
+    with one_torch_thread(), torch.inference_mode():
+        q_online = build_network(seed_config(), (4, 84, 84), 3)
+        state = torch.zeros((4, 84, 84), dtype=torch.uint8)
         batch = state.to(torch.float32).div_(255.0).unsqueeze_(0)
-        return tuple(agent.q_online(batch).shape)
+        return tuple(q_online(batch).shape)
 
 
 def model_index_one_to_env() -> int:

@@ -46,7 +46,7 @@ async def test_inputs_show_each_parameter_with_its_default_and_bounds(app):
         await finish(app, pilot)
         tops = [row.region for row in panel.query(".param-row")]
         run_button = panel.query_one("#demo-run").region
-        assert all(a.bottom <= b.y for a, b in zip(tops, tops[1:]))
+        assert all(a.bottom <= b.y for a, b in zip(tops, tops[1:], strict=False))
         assert tops[-1].bottom <= run_button.y
         assert run_button.bottom <= panel.query_one("#demo-results").region.y
 

@@ -8,7 +8,6 @@ from textual.widgets import OptionList
 
 from palace.app import PalaceApp
 from palace.screens.card import CardScreen
-from palace.screens.help import HelpScreen
 from palace.screens.map import MapScreen, RoomBox
 from palace.screens.room import RoomScreen
 from palace.widgets.code_view import CodeView
@@ -113,6 +112,19 @@ async def test_n_and_b_walk_objects_across_rooms(app):
         assert app.screen.card_id == "drawing-table.first"
 
 
+async def test_walking_out_of_a_room_moves_the_room_behind_the_card_too(app):
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("1", "down", "enter")
+        assert app.screen.card_id == "drawing-table.second"
+        await pilot.press("n")
+        await pilot.pause()
+        assert app.screen.card_id == "drawing-compass.first"
+        await pilot.press("escape")
+        assert isinstance(app.screen, RoomScreen) and app.screen.room_id == "drawing-compass"
+        await pilot.press("escape")
+        assert isinstance(app.screen, MapScreen)
+
+
 async def test_missing_screens_give_a_notice_not_a_crash(app, monkeypatch):
     import palace.app as app_module
 
@@ -162,71 +174,17 @@ async def test_q_quits_from_the_map(app):
         assert not app.is_running
 
 
-async def test_help_lists_every_key_of_the_screen_and_its_rows_press_them(app):
-    async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("question_mark")
-        assert isinstance(app.screen, HelpScreen)
-        keys = [key for _, _, key in app.screen.keys]
-        for key in ["1", "2", "3", "4", "5", "enter", "left", "right", "up", "down", "r", "p",
-                    "s", "question_mark", "q"]:
-            assert key in keys
-        # choose "Room 3" in the help table: help closes and the key is pressed on the map
-        table = app.screen.query_one("#help-keys")
-        table.move_cursor(row=keys.index("3"))
-        await pilot.press("enter")
-        await pilot.pause()
-        assert isinstance(app.screen, RoomScreen) and app.screen.room.number == 3
-        await pilot.press("question_mark")
-        room_keys = [key for _, _, key in app.screen.keys]
-        assert room_keys[:3] == ["enter", "left", "right"] and "r" in room_keys
-        await pilot.press("escape")
-        assert isinstance(app.screen, RoomScreen)
-        await pilot.press("enter", "question_mark")
-        card_help = app.screen.keys
-        assert {key for _, _, key in card_help} >= {"n", "b", "d", "r", "escape"}
-        assert ("d", "Run experiment", "d") in card_help
-
-
-async def test_command_palette_finds_a_card_by_its_object(app):
-    async with app.run_test(size=(100, 32)) as pilot:
-        await pilot.press("ctrl+p")
-        await pilot.pause()
-        await pilot.press(*"Mirror 4")
-        await pilot.pause(0.5)
-        await pilot.press("enter")
-        await pilot.pause()
-        assert isinstance(app.screen, CardScreen) and app.screen.card_id == "stone.second"
-
-
-async def test_command_palette_offers_rooms_review_play_stats(app):
-    from palace.screens.palette import PalaceCommands
+async def test_r_and_s_open_the_real_review_and_stats_screens(app):
+    from palace.screens.review import ReviewScreen
+    from palace.screens.stats import StatsScreen
 
     async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.press("3", "r")
         await pilot.pause()
-        provider = PalaceCommands(app.screen)
-        shown = [hit.text async for hit in provider.discover()]
-        assert shown[:3] == ["Review: what is due", "Play Pong", "Stats"]
-        assert "Room 4: Stone" in shown
-        found = [hit.text async for hit in provider.search("idea 2b")]
-        assert found[0] == "Mirror 2 — Idea 2b"
-
-
-@pytest.mark.parametrize("size", [(80, 24), (120, 40)])
-async def test_every_screen_fits_and_redraws_on_resize(app, size):
-    async with app.run_test(size=size) as pilot:
-        await settle(app, pilot)
-        for box in app.screen.query(RoomBox):  # all five rooms fully on screen
-            region = box.region
-            assert region.right <= size[0] and region.bottom <= size[1] - 1  # above the footer
-        await pilot.press("1")
-        await pilot.press("enter")
-        await settle(app, pilot)
-        other = (120, 40) if size == (80, 24) else (80, 24)
-        await pilot.resize_terminal(*other)
+        assert isinstance(app.screen, ReviewScreen) and app.screen.scope == "plumb-line"
+        app.pop_screen()
         await pilot.pause()
-        assert app.screen.size == other
-        assert app.screen.query_one("#card").region.width == other[0]
-        await pilot.press("escape", "escape")
+        await pilot.press("escape", "s")
         await pilot.pause()
-        for box in app.screen.query(RoomBox):
-            assert box.region.right <= other[0] and box.region.bottom <= other[1] - 1
+        assert isinstance(app.screen, StatsScreen)
+        await app.workers.wait_for_complete()

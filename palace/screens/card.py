@@ -10,6 +10,7 @@ from textual.containers import VerticalScroll
 from textual.screen import Screen
 from textual.widgets import Button, Footer, Header, Markdown, Static
 
+from palace.screens.room import RoomScreen
 from palace.widgets.code_view import CodeView
 from palace.widgets.demo_panel import DemoPanel
 
@@ -92,7 +93,18 @@ class CardScreen(Screen):
         ids = [c.id for c in cards]
         index = ids.index(self.card_id) + step
         if 0 <= index < len(ids):
-            self.app.switch_screen(CardScreen(ids[index]))
+            target = cards[index]
+            stack = self.app.screen_stack
+            if target.room_id != self.card.room_id and len(stack) >= 2 and isinstance(
+                stack[-2], RoomScreen
+            ):
+                # Crossing into the next room: the room behind the card moves along too, so
+                # Escape lands in the room this object belongs to.
+                self.app.pop_screen()
+                self.app.switch_screen(RoomScreen(target.room_id))
+                self.app.push_screen(CardScreen(target.id))
+            else:
+                self.app.switch_screen(CardScreen(target.id))
         else:
             self.notify("That was the last object of the palace." if step > 0 else
                         "This is the first object of the palace.")

@@ -30,7 +30,11 @@ def test_epsilon_decay_of_the_seed_preset() -> None:
     blocks = run("epsilon_decay")
     curve = of(blocks, Series)[0]
     assert curve.marks == [(4594.0, "floor at episode 4,594")]
-    assert len(curve.lines) == 2  # the chosen decay and the formula card's 0.99
+    assert len(curve.lines) == 3  # the chosen decay, the formula card's 0.99, a linear line
+    straight = curve.lines["linear, same floor episode"]
+    middle = curve.x.index(min(curve.x, key=lambda x: abs(x - 2297)))
+    assert straight[middle] == pytest.approx(0.995 - (0.995 - 0.1) * curve.x[middle] / 4594)
+    assert straight[-1] == pytest.approx(0.1)
     assert curve.lines["decay 0.9995"][-1] == pytest.approx(0.1)
     rows = dict(of(blocks, Table)[0].rows)
     assert rows["0"] == "0.9950" and rows["1,000"] == "0.6034" and rows["5,000"] == "0.1000"
@@ -38,7 +42,7 @@ def test_epsilon_decay_of_the_seed_preset() -> None:
 
 
 def test_epsilon_decay_with_the_formula_cards_decay() -> None:
-    curve = of(run("epsilon_decay", decay="0.99", episodes="300"), Series)[0]
+    curve = of(run("epsilon_decay", decay="0.99", episodes="300", linear="no"), Series)[0]
     assert curve.marks[0][0] == 229.0
     assert list(curve.lines) == ["decay 0.99"]
     assert curve.lines["decay 0.99"][228] > 0.1 and curve.lines["decay 0.99"][229] == 0.1

@@ -97,9 +97,10 @@ def cartpole_states() -> tuple[Any, ...]:
 def epsilon_decay(epsilon_start: Annotated[float, Range(0.0, 1.0)] = 0.995,
                   epsilon_min: Annotated[float, Range(0.0, 1.0)] = 0.1,
                   decay: Annotated[float, Range(0.5, 0.99999)] = 0.9995,
-                  episodes: Annotated[int, Range(10, 50_000)] = 5_000) -> list[Block]:
+                  episodes: Annotated[int, Range(10, 50_000)] = 5_000,
+                  linear: bool = True) -> list[Block]:
     """ε after each episode with ε ← max(ε_min, ε · decay), and where the albatross sits down."""
-    from dqn.schedules import episodes_to_floor, exponential_epsilon
+    from dqn.schedules import episodes_to_floor, exponential_epsilon, linear_epsilon
 
     if epsilon_min > epsilon_start:
         raise DemoParamError(f"epsilon_min = {epsilon_min:g} must not exceed epsilon_start = {epsilon_start:g}")
@@ -121,6 +122,10 @@ def epsilon_decay(epsilon_start: Annotated[float, Range(0.0, 1.0)] = 0.995,
     if decay != 0.99:
         article_card = curve(0.99)  # the decay printed on the article's formula card
         lines["decay 0.99 (the article's formula card)"] = [article_card[i] for i in keep]
+    if linear and floor:
+        # the paper's shape: a straight line that reaches the same floor at the same episode
+        lines["linear, same floor episode"] = [linear_epsilon(i, epsilon_start, epsilon_min, floor)
+                                               for i in keep]
     marks = [(float(floor), f"floor at episode {floor:,}")] if floor is not None and floor <= episodes else []
     series = Series([float(i) for i in keep], lines, title="ε after each episode",
                     x_label="episode", y_label="ε", marks=marks)
@@ -135,7 +140,7 @@ def epsilon_decay(epsilon_start: Annotated[float, Range(0.0, 1.0)] = 0.995,
         exact = math.log(epsilon_min / epsilon_start) / math.log(decay) if epsilon_start > epsilon_min else 0.0
         where = (f"within the {episodes:,} episodes shown" if floor <= episodes
                  else f"after the {episodes:,} episodes shown: this run would never exploit fully")
-        text = (f"n = ⌈ln(ε_min/ε₀) / ln(decay)⌉ = ⌈{exact:.2f}⌉ = **{floor:,}** episodes, "
+        text = (f"n = ⌈ln(ε_min/ε₀) / ln(decay)⌉ = ⌈{exact:.3f}⌉ = **{floor:,}** episodes, "
                 f"{where}. From then on ε stays at {epsilon_min:g}: the albatross sits on its seat.")
     return [series, table, Text(text)]
 

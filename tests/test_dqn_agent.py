@@ -1,0 +1,209 @@
+"""AgentDQN on real envs: acting, the Bellman update, target sync, ε, events, resume state."""
+
+import io
+
+import gymnasium as gym
+import pytest
+import torch
+
+from dqn.actions import map_env2model
+from dqn.agent import AgentDQN
+from dqn.config import get_preset
+from dqn.envs import make_env
+from dqn.events import EpisodeEvent, StepEvent
+from dqn.replay import Experience, ReplayBuffer, build_replay_buffer
+from dqn.seeding import set_config_seed
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    # Small networks on a shared 2-core CPU: one thread is faster and repeatable.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def cartpole(**overrides):
+    base = {"learning_starts": "0", "batch_size": "16", "buffer_size": "500", "mlp_hidden": "32"}
+    config = get_preset("cartpole").with_overrides({**base, **overrides})
+    set_config_seed(config.seed)
+    env = make_env(config)
+    agent = AgentDQN.from_env(config, env, device="cpu")
+    buffer = build_replay_buffer(config, env.observation_space.shape, "cpu", agent.map_env2model)
+    return config, env, agent, buffer
+
+
+@pytest.fixture(scope="module")
+def pong():
+    config = get_preset("seed").with_overrides({"buffer_size": "64", "batch_size": "8"})
+    set_config_seed(config.seed)
+    env = make_env(config)
+    agent = AgentDQN.from_env(config, env, device="cpu")
+    yield config, env, agent
+    env.close()
+
+
+def params_equal(a, b):
+    return all(torch.equal(x, y) for x, y in zip(a.parameters(), b.parameters(), strict=True))
+
+
+def test_target_twin_is_a_frozen_copy(pong):
+    _, _, agent = pong
+    assert params_equal(agent.q_online, agent.q_target)
+    assert not agent.q_target.training and agent.q_online.training
+    assert not any(p.requires_grad for p in agent.q_target.parameters())
+    assert isinstance(agent.optimizer, torch.optim.RMSprop)
+
+
+def test_select_action_random_at_epsilon_one_greedy_at_zero(pong):
+    _, env, agent = pong
+    state, _ = env.reset(seed=0)
+    random_actions = {agent.select_action(env, 1.0, state) for _ in range(200)}
+    assert random_actions == {0, 2, 3}  # reduced env actions, all three seen
+    q = agent.q_values(state)
+    assert q.shape == (3,)
+    greedy = (0, 3, 2)[int(q.argmax())]
+    assert {agent.select_action(env, 0.0, state) for _ in range(20)} == {greedy}
+    # numpy states work too (the nature pipeline gives numpy arrays)
+    assert agent.select_action(env, 0.0, state.numpy()) == greedy
+
+
+def test_train_q_online_returns_float_and_moves_only_q_online(pong):
+    config, env, agent = pong
+    buffer = ReplayBuffer(64, (4, 84, 84), 8, map_env2model=map_env2model, seed=0)
+    assert agent._train_q_online(buffer, agent.loss_func) is None  # not enough yet
+    agent.fill(env, buffer, percent=25)
+    assert len(buffer) == 16
+    target_before = [p.clone() for p in agent.q_target.parameters()]
+    online_before = [p.clone() for p in agent.q_online.parameters()]
+    loss = agent._train_q_online(buffer, agent.loss_func)
+    assert isinstance(loss, float) and loss >= 0
+    assert any(not torch.equal(a, b) for a, b in zip(online_before, agent.q_online.parameters(), strict=True))
+    assert all(torch.equal(a, b) for a, b in zip(target_before, agent.q_target.parameters(), strict=True))
+
+
+def test_bellman_target_and_mask():
+    config, env, agent, _ = cartpole(gamma="0.9", batch_size="4")
+    buffer = ReplayBuffer(4, (4,), 4, state_dtype=torch.float32, seed=0)
+    states = torch.randn(4, 4)
+    next_states = torch.randn(4, 4)
+    actions, rewards, done = [0, 1, 1, 0], [1.0, 0.0, -1.0, 2.0], [False, True, False, True]
+    for i in range(4):
+        buffer.store(Experience(states[i], actions[i], rewards[i], next_states[i], done[i]))
+    order = buffer.rng.bit_generator.state
+    with torch.no_grad():
+        next_max = agent.q_target(next_states).max(dim=1).values
+        y = torch.tensor(rewards) + 0.9 * next_max * (1 - torch.tensor(done).float())
+        yhat = agent.q_online(states)[torch.arange(4), torch.tensor(actions)]
+        expected = float(((yhat - y) ** 2).mean())
+    buffer.rng.bit_generator.state = order
+    assert agent._train_q_online(buffer, torch.nn.MSELoss()) == pytest.approx(expected, rel=1e-5)
+
+
+def test_target_sync_in_episodes():
+    config, env, agent, buffer = cartpole(target_update_unit="episodes", target_update_interval="3")
+    synced_after = []
+    for event in agent.train(env, buffer, episodes=7):
+        if isinstance(event, EpisodeEvent):
+            synced_after.append(params_equal(agent.q_online, agent.q_target))
+    # Trained every step, so the twins differ except right after episodes 3 and 6.
+    assert synced_after == [False, False, True, False, False, True, False]
+    assert agent.episode == 7
+
+
+def test_target_sync_in_steps():
+    config, env, agent, buffer = cartpole(target_update_interval="25")
+    synced = [params_equal(agent.q_online, agent.q_target)
+              for event in agent.train(env, buffer, steps=60) if isinstance(event, StepEvent)]
+    # Equal until the first update (a batch of 16 is in the buffer at step 16), then only at
+    # the syncs after steps 25 and 50.
+    assert [i + 1 for i, same in enumerate(synced) if same] == list(range(1, 16)) + [25, 50]
+    assert agent.step == 60
+
+
+def test_train_honours_learning_starts_and_train_frequency():
+    config, env, agent, buffer = cartpole(learning_starts="20", train_frequency="4")
+    events = [e for e in agent.train(env, buffer, steps=40) if isinstance(e, StepEvent)]
+    trained = [e.step for e in events if e.loss is not None]
+    assert trained == [24, 28, 32, 36, 40]
+    assert [e.step for e in events] == list(range(1, 41))
+
+
+def test_linear_epsilon_per_step_and_exponential_per_episode():
+    config, env, agent, buffer = cartpole(epsilon_decay_steps="100")
+    epsilons = [e.epsilon for e in agent.train(env, buffer, steps=30) if isinstance(e, StepEvent)]
+    assert epsilons[0] == 1.0 and epsilons[10] == pytest.approx(1.0 - 10 * 0.95 / 100)
+    assert agent.epsilon == pytest.approx(1.0 - 30 * 0.95 / 100)
+
+    config, env, agent, buffer = cartpole(epsilon_schedule="exponential", epsilon_start="0.9",
+                                          epsilon_decay="0.5", epsilon_min="0.2")
+    episode_eps = [e.epsilon for e in agent.train(env, buffer, episodes=4) if isinstance(e, EpisodeEvent)]
+    assert episode_eps == pytest.approx([0.45, 0.225, 0.2, 0.2])
+
+
+def test_truncation_is_not_terminal_unless_joined():
+    for joined, expected in (("false", False), ("true", True)):
+        config = get_preset("cartpole").with_overrides({"joined_done": joined, "learning_starts": "1000"})
+        env = gym.make("CartPole-v1", max_episode_steps=5)  # ends by time limit only
+        agent = AgentDQN.from_env(config, env, device="cpu")
+        buffer = build_replay_buffer(config, (4,), "cpu")
+        list(agent.train(env, buffer, episodes=2))
+        assert len(buffer) == 10
+        assert buffer.done[:10].tolist() == ([False] * 4 + [expected]) * 2
+
+
+def test_episode_events_sum_rewards_and_count_pong_frames(pong):
+    config, env, agent = pong
+    buffer = ReplayBuffer(64, (4, 84, 84), 8, map_env2model=map_env2model, seed=0)
+    events = list(agent.train(env, buffer, steps=12))
+    steps = [e for e in events if isinstance(e, StepEvent)]
+    assert len(steps) == 12 and all(e.action in (0, 2, 3) for e in steps)
+    assert steps[-1].frames - steps[0].frames == 11 * 20  # 20 emulator frames per agent step
+    assert all(e.loss is not None for e in steps[8:])  # trains once a batch is in the buffer
+
+
+def test_fill_leaves_counters_alone_and_reports_progress():
+    config, env, agent, buffer = cartpole()
+    seen = []
+    stored = agent.fill(env, buffer, percent=20, progress=lambda done, target: seen.append((done, target)))
+    assert stored == len(buffer) == 100 and seen[-1] == (100, 100)
+    assert (agent.step, agent.episode, agent.epsilon) == (0, 0, 1.0)
+    with pytest.raises(ValueError, match="percent"):
+        agent.fill(env, buffer, percent=120)
+
+
+def test_run_returns_one_return_per_episode():
+    config, env, agent, _ = cartpole()
+    returns = agent.run(env, episodes=3, epsilon=0.0, seed=1)
+    assert len(returns) == 3 and all(r >= 1 for r in returns)
+    assert agent.step == 0  # evaluation does not train
+
+
+def test_state_dict_round_trip_is_weights_only_safe():
+    config, env, agent, buffer = cartpole()
+    list(agent.train(env, buffer, steps=50))
+    blob = io.BytesIO()
+    torch.save(agent.state_dict(), blob)
+    blob.seek(0)
+    restored_state = torch.load(blob, weights_only=True)
+    twin = AgentDQN.from_env(config, env, device="cpu")
+    twin.load_state_dict(restored_state)
+    assert (twin.step, twin.episode, twin.epsilon, twin.frames) == (agent.step, agent.episode, agent.epsilon, agent.frames)
+    assert params_equal(twin.q_online, agent.q_online) and params_equal(twin.q_target, agent.q_target)
+    assert not any(p.requires_grad for p in twin.q_target.parameters())
+    assert twin.optimizer.state_dict()["state"].keys() == agent.optimizer.state_dict()["state"].keys()
+
+
+def test_nature_pipeline_states_are_numpy_and_train():
+    config = get_preset("nature").with_overrides({"buffer_size": "40", "batch_size": "4", "learning_starts": "8"})
+    env = make_env(config)
+    agent = AgentDQN.from_env(config, env, device="cpu")
+    assert agent.n_actions == 6 and isinstance(agent.optimizer, torch.optim.Adam)
+    buffer = build_replay_buffer(config, env.observation_space.shape, "cpu")
+    events = [e for e in agent.train(env, buffer, steps=16) if isinstance(e, StepEvent)]
+    assert buffer.states.dtype == torch.uint8 and buffer.states.shape[1:] == (4, 84, 84)
+    # Every 4th step once past learning_starts: steps 12 and 16; 4 emulator frames per step.
+    assert [e.step for e in events if e.loss is not None] == [12, 16]
+    assert events[-1].frames - events[0].frames == 15 * 4
+    env.close()

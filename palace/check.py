@@ -10,6 +10,7 @@ issue (6 cards per room, 3 prompts per card, every prompt kind used).
 from __future__ import annotations
 
 import difflib
+import importlib
 import re
 import time
 from collections.abc import Callable
@@ -318,6 +319,7 @@ class _Checker:
             return
         probe = Prompt(id=str(prompt.get("id")), card_id="", room_id="", kind="predict",
                        question="", compute=ref)
+        self._import_engines()
         started = time.perf_counter()
         try:
             value = compute_prediction(probe)
@@ -332,6 +334,16 @@ class _Checker:
             self.slow.append((ref, seconds))
         if value is None:
             self.add(shown, at("compute"), f"{where}: compute {ref} returned no value")
+
+    def _import_engines(self) -> None:
+        """Import torch and gymnasium once, so their start-up is not timed as a slow predict."""
+        if not getattr(self, "_engines_imported", False):
+            self._engines_imported = True
+            for name in ("torch", "gymnasium"):
+                try:
+                    importlib.import_module(name)
+                except ImportError:
+                    pass
 
     def check_peg(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
         number, direction = prompt.get("number"), prompt.get("direction")

@@ -39,7 +39,10 @@ _SOUNDS = {"s": "0", "z": "0", "t": "1", "d": "1", "T": "1", "n": "2", "m": "3",
 # Words whose g is hard before e/i/y (the rule above would make it soft), and other
 # spellings the rules get wrong, decoded as they sound.
 _EXCEPTIONS = {"get": "71", "give": "78", "girl": "745", "gift": "781", "tiger": "174",
-               "geese": "70", "finger": "8274", "anger": "274"}
+               "geese": "70", "finger": "8274", "anger": "274",
+               # gh that sounds f, and s or c that sounds sh
+               "laugh": "58", "cough": "78", "rough": "48", "tough": "18", "enough": "28",
+               "sugar": "674", "sure": "64", "ocean": "62"}
 
 
 class MajorError(ValueError):

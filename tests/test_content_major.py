@@ -30,6 +30,10 @@ def test_article_pegs_decode(number: str, word: str) -> None:
     ("thumb", "13"),    # th is t-like, mb silent b
     ("nation", "262"),  # ti before on sounds sh
     ("get", "71"),      # a hard g before e (listed exception)
+    ("laugh", "58"),    # gh that sounds f (listed exception)
+    ("dough", "1"),     # gh that is silent
+    ("sugar", "674"),   # s that sounds sh (listed exception)
+    ("ghost", "701"),   # gh at the start is a hard g
     ("big toes", "9710"),
     ("", ""),
 ])

@@ -50,8 +50,14 @@ def seed_config() -> Any:
     return get_preset("seed").with_overrides({"device": "cpu"})
 
 
-@functools.cache
 def pong_lab() -> tuple[Any, Any, dict[str, Any]]:
+    """The shared lab, built once even when two worker threads ask for it at the same time."""
+    with _lock:
+        return _build_pong_lab()
+
+
+@functools.cache
+def _build_pong_lab() -> tuple[Any, Any, dict[str, Any]]:
     """(agent, buffer, snapshot): an untrained seed-preset agent (torch seed 0), a ReplayBuffer
     holding REAL_TRANSITIONS real Pong transitions from seeded random play, and a copy of the
     agent's initial weights so every demo call can start from the same twins."""

@@ -89,7 +89,8 @@ def test_relu_zeroes_negatives_and_the_output_stays_raw() -> None:
     for params in ({}, {"batch": 2, "seed": 4}):
         relus, outputs = tables(run("relu_and_raw_q", **params))
         assert [r[0] for r in relus.rows] == ["relu1", "relu2", "relu3", "relu4"]
-        for name, negatives, zero_share, lowest_in, lowest_out in relus.rows:
+        for _relu, negatives, zero_share, lowest_in, lowest_out in relus.rows:
+            assert int(negatives.split(" of ")[0].replace(",", "")) > 0
             assert float(lowest_in) < 0 and float(lowest_out) == 0.0
             assert 0 < int(zero_share.rstrip("%")) < 100
         assert len(outputs.rows) == params.get("batch", 6)

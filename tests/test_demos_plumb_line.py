@@ -48,7 +48,7 @@ def test_epsilon_greedy_default_splits_draws_and_greedy_picks_the_argmax():
     rows = {row[0]: row for row in table(blocks).rows}
     random_total, greedy_total = rows["total"][1], rows["total"][2]
     assert random_total + greedy_total == 1000
-    assert 0.65 < random_total / 1000 < 0.75  # ε = 0.7
+    assert 0.85 < random_total / 1000 < 0.95  # ε = 0.9
     # Every greedy pick is the one action with the largest Q-value; random picks hit all three.
     q = {name: float(rows[name][4]) for name in ("NOOP", "DOWN", "UP")}
     best = max(q, key=q.get)
@@ -105,7 +105,8 @@ def test_bytes_per_transition_prediction_is_measured():
 def test_sampling_speed_compares_both_buffers_and_shows_the_deque_walk():
     blocks = run("sampling_speed", repeats=3)
     rows = table(blocks).rows
-    assert [r[0] for r in rows] == ["ReplayBuffer.sample_batch", "deque + torch.stack"]
+    assert [r[0] for r in rows] == ["ReplayBuffer.sample_batch", "same tensors, index_select",
+                                    "deque + torch.stack"]
     assert all(r[1].endswith(" ms") for r in rows)
     series = next(b for b in blocks if isinstance(b, Series))
     assert series.x == [1_000.0, 10_000.0, 100_000.0, 1_000_000.0]

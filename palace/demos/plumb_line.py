@@ -58,8 +58,12 @@ def seed_config() -> Any:
 
 @functools.cache
 def _pong_env() -> Any:
+    import ale_py
+
     from dqn.envs import make_env
 
+    # ALE's start-up banner goes straight to the terminal, under the TUI's feet.
+    ale_py.ALEInterface.setLoggerMode(ale_py.LoggerMode.Error)
     return make_env(seed_config())
 
 
@@ -78,7 +82,7 @@ def shared_agent() -> Any:
 @functools.cache
 def shared_pong_state() -> Any:
     """A real Pong state (uint8 [4, 84, 84]) a little into a seeded game, ball in play."""
-    with _lock:
+    with one_torch_thread():  # the wrapper's small torch ops crawl on 2 busy threads
         env = _pong_env()
         state, _ = env.reset(seed=0)
         for _ in range(20):  # 20 agent steps = 400 emulator frames: the ball has been served
@@ -146,7 +150,7 @@ def real_transition(seed: int, model_action: int) -> Any:
     from dqn.actions import map_model_action
     from dqn.replay import Experience
 
-    with _lock:
+    with one_torch_thread():
         env = _pong_env()
         state, _ = env.reset(seed=seed)
         for _ in range(5):  # 100 emulator frames: the ball has been served, play is on
@@ -238,7 +242,7 @@ def _size(n: float) -> str:
 
 
 @demo("ε-greedy: Mr. Krabs' coin over many draws")
-def epsilon_greedy_counts(epsilon: Annotated[float, Range(0.0, 1.0)] = 0.7,
+def epsilon_greedy_counts(epsilon: Annotated[float, Range(0.0, 1.0)] = 0.9,
                           draws: Annotated[int, Range(10, 2000)] = 1000,
                           seed: Annotated[int, Range(0, 10_000)] = 0) -> list[Block]:
     """Call the real select_action many times on one Pong state: random vs greedy picks."""
@@ -353,7 +357,17 @@ def sampling_speed(buffer_size: Annotated[int, Range(100, 2000)] = 1000,
             done = torch.tensor([p.done for p in picks], dtype=torch.bool)
             return states, actions, rewards, next_states, done
 
+        def with_index_select() -> Any:
+            # The same preallocated tensors, gathered with index_select instead of tensor[index].
+            index = torch.tensor(rng.sample(range(len(buffer)), batch_size))
+            states = buffer.states.index_select(0, index).float().div_(255.0)
+            next_states = buffer.next_states.index_select(0, index).float().div_(255.0)
+            actions = buffer.actions.index_select(0, index).long()
+            return (states, actions, buffer.rewards.index_select(0, index), next_states,
+                    buffer.done.index_select(0, index))
+
         tensor_s = _median_seconds(lambda: buffer.sample_batch(batch_size), repeats)
+        select_s = _median_seconds(with_index_select, repeats)
         deque_s = _median_seconds(from_deque, repeats)
         # Pure indexing: fetch batch_size random elements from containers of growing length.
         sizes = [1_000, 10_000, 100_000, 1_000_000]
@@ -364,16 +378,21 @@ def sampling_speed(buffer_size: Annotated[int, Range(100, 2000)] = 1000,
             index = torch.tensor(picks)
             tensor_us.append(1e6 * _median_seconds(lambda v=values, i=index: v[i], repeats))
             deque_us.append(1e6 * _median_seconds(lambda d=linked, p=picks: [d[j] for j in p], repeats))
+    timings = {"ReplayBuffer.sample_batch": tensor_s, "index_select": select_s, "the deque": deque_s}
     return [
         Table(["buffer", "one batch (median)", "note"], [
             ["ReplayBuffer.sample_batch", f"{tensor_s * 1000:.2f} ms", "fancy indexing, all five fields"],
+            ["same tensors, index_select", f"{select_s * 1000:.2f} ms", "all five fields, one copy each"],
             ["deque + torch.stack", f"{deque_s * 1000:.2f} ms", "the same five fields, one by one"],
         ], title=f"A batch of {batch_size} from {buffer_size:,} Pong transitions"),
         Series([float(n) for n in sizes], {"tensor": tensor_us, "deque": deque_us},
                title=f"Fetch {batch_size} random elements (µs, median of {repeats})",
                x_label="elements stored", y_label="µs"),
-        Text("For a small buffer both ways cost about the same: copying and converting the "
-             "pixels dominates. The difference is in reaching the slots. At 1,000,000 elements "
+        Text(f"Fastest here: **{min(timings, key=timings.get)}**. For a small buffer every way "
+             "pays mostly for copying and converting pixels, and how the tensor is indexed "
+             "matters (tensor[index] goes through PyTorch's general advanced-indexing path, "
+             "index_select is a plain row copy). The deque's weakness is reaching the slots. "
+             "At 1,000,000 elements "
              f"the deque needs **{deque_us[-1]:.0f} µs** for {batch_size} random elements, the "
              f"tensor **{tensor_us[-1]:.0f} µs**: a deque walks its blocks towards the middle "
              "(O(n)), a tensor jumps straight to the slot (O(1)). Timings are noisy on a busy "

@@ -1,0 +1,252 @@
+"""The Pong screen: play with w/s (or watch an agent), beside what the agent sees and its Q-values.
+
+The game runs in a thread worker that emulates, preprocesses and evaluates the network, then
+hands each frame to the UI thread; the UI thread only draws and reads keys.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from typing import Any
+
+from textual import work
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.screen import Screen
+from textual.widgets import Footer, Static
+from textual.worker import get_current_worker
+
+from palace.widgets.frame import FrameView
+
+SPEEDS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
+
+
+class PlayScreen(Screen):
+    """Real ALE Pong: you are the right (green) paddle."""
+
+    CSS_PATH = "play.tcss"
+    BINDINGS = [
+        Binding("w", "up", "Up"),
+        Binding("s", "down", "Down"),
+        Binding("up", "up", "Up", show=False),
+        Binding("down", "down", "Down", show=False),
+        Binding("space,p", "pause", "Pause"),
+        Binding("r", "restart", "Restart"),
+        Binding("left_square_bracket", "slower", "Slower", key_display="["),
+        Binding("right_square_bracket", "faster", "Faster", key_display="]"),
+        Binding("plus,equals_sign", "more_epsilon", "ε +", key_display="+"),
+        Binding("minus", "less_epsilon", "ε −", key_display="-"),
+        Binding("q,escape", "leave", "Leave"),
+    ]
+
+    def __init__(self, mode: str = "play", checkpoint: str | None = None, epsilon: float = 0.05,
+                 speed: float = 1.0, seed: int | None = None, max_frames: int | None = None,
+                 draw_fps: int = 30) -> None:
+        super().__init__()
+        self.mode = mode
+        self.checkpoint = checkpoint
+        self.epsilon = epsilon
+        self.speed = speed
+        self.seed = seed
+        self.max_frames = max_frames
+        self.draw_fps = draw_fps
+        self.session: Any = None
+        self.paused = False
+        self.error: str | None = None
+        self.last_tick: Any = None
+        self._draw_times: deque[float] = deque(maxlen=90)
+        from palace.pong import ActionHold
+
+        self.hold = ActionHold()
+
+    def compose(self) -> ComposeResult:
+        title = "You are the green paddle on the right" if self.mode == "play" else "Watching the agent play"
+        with Horizontal(id="pong"):
+            with Vertical(id="game"):
+                yield Static(title, id="pong-title")
+                yield FrameView(id="board")
+                yield Static("Loading Pong…", id="scoreline")
+            with Vertical(id="side"):
+                yield Static("What the agent sees: 4×84×84, oldest → newest", id="state-title")
+                with Horizontal(id="stack"):
+                    for i in range(4):
+                        yield FrameView(id=f"frame{i}", classes="stack-frame")
+                yield Static("", id="qvalues")
+                yield Static("", id="status")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        self.run_game()
+
+    # ---- the game loop (a thread) ----
+    @work(thread=True, exclusive=True, group="pong")
+    def run_game(self) -> None:
+        worker = get_current_worker()
+        try:
+            self.session = self._build_session()
+        except Exception as exc:  # a broken checkpoint or a missing ROM: say so, do not crash
+            self.error = _one_line(exc)
+            self.app.call_from_thread(self._show_error, self.error)
+            return
+        try:
+            self._loop(worker)
+        finally:
+            self.session.close()
+
+    def _loop(self, worker: Any) -> None:
+        period = 1.0 / self.draw_fps
+        next_time = time.monotonic()
+        while not worker.is_cancelled:
+            if self.paused or self.session.game_over:
+                time.sleep(0.03)
+                next_time = time.monotonic()
+                continue
+            tick = self.session.tick()
+            self.app.call_from_thread(self._show, tick)
+            next_time += period
+            delay = next_time - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                next_time = time.monotonic()  # running late: do not try to catch up in a burst
+
+    def _build_session(self) -> Any:
+        from palace.pong import PongSession, load_pong_agent
+
+        agent = load_pong_agent(self.checkpoint) if self.checkpoint else None
+        return PongSession(mode=self.mode, agent=agent, epsilon=self.epsilon, seed=self.seed,
+                           speed=self.speed, draw_fps=self.draw_fps, max_frames=self.max_frames,
+                           hold=self.hold)
+
+    # ---- drawing (UI thread) ----
+    def _show(self, tick: Any) -> None:
+        self.last_tick = tick
+        self._draw_times.append(time.monotonic())
+        self.query_one("#board", FrameView).update(tick.frame)
+        for i in range(4):
+            self.query_one(f"#frame{i}", FrameView).update(tick.state[i])
+        computer, you = tick.score
+        fps = self.fps
+        line = f"Computer {computer}  –  You {you}    {fps:4.1f} fps    speed ×{self.speed:g}"
+        if tick.game_over:
+            winner = "You win" if you > computer else ("The computer wins" if computer > you else "Time up")
+            line = f"GAME OVER: {winner}, {you}–{computer}.  r: play again   q: leave"
+        self.query_one("#scoreline", Static).update(line)
+        self.query_one("#qvalues", Static).update(_q_text(tick, self.checkpoint))
+        self.query_one("#status", Static).update(self._status_text(tick))
+
+    def _status_text(self, tick: Any) -> str:
+        from dqn.actions import ENV_ACTION_NAMES
+
+        who = "you" if self.mode == "play" else ("agent" if self.checkpoint else "random policy")
+        parts = [f"action ({who}): {_action_label(tick.action, ENV_ACTION_NAMES)}"]
+        if self.mode == "watch":
+            parts.append(f"ε = {self.epsilon:.2f}  (+/-)")
+        else:
+            parts.append("w up · s down · nothing = NOOP")
+        if self.paused:
+            parts.append("PAUSED (space)")
+        return "\n".join(parts)
+
+    def _show_error(self, message: str) -> None:
+        self.query_one("#scoreline", Static).update(f"[b red]Cannot start Pong:[/] {message}")
+        self.notify(message, title="Pong", severity="error")
+
+    @property
+    def fps(self) -> float:
+        times = [t for t in self._draw_times if t > time.monotonic() - 1.5]
+        if len(times) < 2:
+            return 0.0
+        return (len(times) - 1) / (times[-1] - times[0])
+
+    # ---- keys ----
+    def action_up(self) -> None:
+        from palace.pong import UP
+
+        self.hold.press(UP)
+
+    def action_down(self) -> None:
+        from palace.pong import DOWN
+
+        self.hold.press(DOWN)
+
+    def action_pause(self) -> None:
+        self.paused = not self.paused
+        if self.last_tick is not None:
+            self.query_one("#status", Static).update(self._status_text(self.last_tick))
+
+    def action_restart(self) -> None:
+        if self.session is None:
+            return
+        self.hold.release()
+        self.session.reset()
+        self.paused = False
+
+    def action_slower(self) -> None:
+        self._set_speed(-1)
+
+    def action_faster(self) -> None:
+        self._set_speed(+1)
+
+    def _set_speed(self, direction: int) -> None:
+        index = min(range(len(SPEEDS)), key=lambda i: abs(SPEEDS[i] - self.speed))
+        self.speed = SPEEDS[max(0, min(len(SPEEDS) - 1, index + direction))]
+        if self.session is not None:
+            self.session.speed = self.speed
+
+    def action_more_epsilon(self) -> None:
+        self._set_epsilon(self.epsilon + 0.05)
+
+    def action_less_epsilon(self) -> None:
+        self._set_epsilon(self.epsilon - 0.05)
+
+    def _set_epsilon(self, value: float) -> None:
+        self.epsilon = round(max(0.0, min(1.0, value)), 2)
+        if self.session is not None:
+            self.session.epsilon = self.epsilon
+
+    def on_unmount(self) -> None:
+        self.workers.cancel_group(self, "pong")
+
+    def action_leave(self) -> None:
+        self.workers.cancel_group(self, "pong")
+        saved = None
+        if self.session is not None:
+            from palace.paths import data_dir
+
+            try:
+                saved = self.session.save_buffer(data_dir())
+            except Exception as exc:  # the game is over either way; say why nothing was kept
+                self.notify(f"Your game was not saved: {_one_line(exc)}", severity="warning")
+        if saved is not None:
+            self.app.notify(f"Your play is experience now: {len(self.session.replay_buffer)} "
+                            "transitions in your replay buffer (see the Plumb Line).", title="Pong")
+        self.dismiss()
+
+
+def _action_label(action: int, names: Any) -> str:
+    labels = {0: "NOOP", 2: "UP", 3: "DOWN"}
+    return labels.get(action, str(names[action]))
+
+
+def _q_text(tick: Any, checkpoint: str | None) -> str:
+    if tick.q_values is None:
+        return ""
+    from dqn.actions import MODEL_ACTION_NAMES
+
+    source = "trained network" if checkpoint else "untrained network"
+    values = tick.q_values
+    low, high = float(values.min()), float(values.max())
+    span = (high - low) or 1.0
+    lines = [f"Q-values ({source}):"]
+    for name, value in zip(MODEL_ACTION_NAMES, values, strict=True):
+        bar = "█" * (1 + int(10 * (float(value) - low) / span))
+        mark = " ← greedy" if name == tick.greedy else ""
+        lines.append(f" {name:<5} {float(value):+8.4f} {bar}{mark}")
+    return "\n".join(lines)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__

@@ -1,0 +1,72 @@
+"""The Pong screen driven with Pilot: keys, pause, game over, a broken checkpoint."""
+
+from __future__ import annotations
+
+from textual.app import App
+from textual.widgets import Static
+
+from palace.pong import UP
+from palace.screens.play import PlayScreen
+
+
+class PongTestApp(App):
+    def __init__(self, screen: PlayScreen) -> None:
+        super().__init__()
+        self._play = screen
+
+    def on_mount(self) -> None:
+        self.push_screen(self._play)
+
+
+async def wait_for(pilot, condition, seconds: float = 90.0) -> None:
+    for _ in range(int(seconds / 0.1)):
+        if condition():
+            return
+        await pilot.pause(0.1)
+    raise AssertionError("timed out waiting for the game")
+
+
+async def test_w_sends_up_and_moves_the_paddle_then_pause_stops_the_game():
+    screen = PlayScreen(seed=0)
+    async with PongTestApp(screen).run_test(size=(100, 32)) as pilot:
+        await wait_for(pilot, lambda: screen.last_tick is not None)
+        start = screen.session.player_paddle_y()
+        for _ in range(8):
+            await pilot.press("w")
+            await pilot.pause(0.05)
+        await wait_for(pilot, lambda: screen.session.player_paddle_y() < start - 10)
+        assert screen.session.actions_sent[UP] > 0
+        await pilot.press("space")
+        # A tick already under way may finish; after that the game must stand still.
+        for _ in range(20):
+            frozen = screen.session.frame_number
+            await pilot.pause(0.5)
+            if screen.session.frame_number == frozen:
+                break
+        assert screen.session.frame_number == frozen
+        assert "PAUSED" in str(screen.query_one("#status", Static).render())
+        await pilot.press("space")
+        await wait_for(pilot, lambda: screen.session.frame_number > frozen)
+
+
+async def test_game_over_is_shown_when_the_episode_ends():
+    screen = PlayScreen(seed=0, max_frames=30)
+    async with PongTestApp(screen).run_test(size=(80, 24)) as pilot:
+        await wait_for(pilot, lambda: screen.last_tick is not None and screen.last_tick.game_over)
+        await pilot.pause(0.1)
+        assert "GAME OVER" in str(screen.query_one("#scoreline", Static).render())
+        games = screen.session.games
+        await pilot.press("r")
+        await wait_for(pilot, lambda: screen.session.games == games + 1)
+
+
+async def test_a_broken_checkpoint_shows_a_message_not_a_crash(tmp_path):
+    junk = tmp_path / "broken.pt"
+    junk.write_bytes(b"garbage")
+    screen = PlayScreen(mode="watch", checkpoint=str(junk))
+    async with PongTestApp(screen).run_test(size=(100, 32)) as pilot:
+        await wait_for(pilot, lambda: screen.error is not None)
+        await pilot.pause(0.1)
+        text = str(screen.query_one("#scoreline", Static).render())
+        assert "Cannot start Pong" in text and "broken.pt" in text
+        await pilot.press("q")  # leaving still works

@@ -1,0 +1,147 @@
+"""Pong on real ALE: keys become actions, the paddle moves, the agent's view and Q-values are real."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+from dqn.replay import ReplayBuffer
+from palace.pong import DOWN, NOOP, UP, ActionHold, PongSession, load_pong_agent
+
+
+def test_a_press_holds_its_action_then_falls_back_to_noop():
+    hold = ActionHold(first_hold=0.25, repeat_hold=0.1)
+    hold.press(UP, now=10.0)
+    assert hold.current(10.2) == UP
+    assert hold.current(10.26) == NOOP
+
+
+def test_auto_repeat_keeps_the_action_continuous_and_the_other_key_switches_at_once():
+    hold = ActionHold(first_hold=0.25, repeat_hold=0.1)
+    for t in (0.0, 0.2, 0.23, 0.26, 0.29, 0.32):  # a press, then the terminal's repeats
+        hold.press(UP, now=t)
+        assert hold.current(t + 0.01) == UP
+    assert hold.current(0.41) == UP and hold.current(0.43) == NOOP
+    hold.press(DOWN, now=0.5)
+    assert hold.current(0.5) == DOWN
+
+
+def test_bad_hold_times_are_refused():
+    with pytest.raises(ValueError, match="hold times"):
+        ActionHold(first_hold=0.1, repeat_hold=0.5)
+
+
+@pytest.fixture(scope="module")
+def session():
+    game = PongSession(seed=0, record=True)
+    yield game
+    game.close()
+
+
+def play(game: PongSession, action: int, ticks: int) -> None:
+    now = 1000.0
+    for _ in range(ticks):
+        if action != NOOP:
+            game.hold.press(action, now)
+        game.tick(now)
+        now += 1 / 30
+
+
+def test_w_moves_our_paddle_up_and_s_moves_it_down(session):
+    session.reset()
+    start = session.player_paddle_y()
+    play(session, UP, 20)
+    assert session.last_action == UP
+    high = session.player_paddle_y()
+    assert high < start - 20  # smaller RAM y is higher on screen
+    play(session, DOWN, 30)
+    assert session.last_action == DOWN
+    assert session.player_paddle_y() > high + 40
+
+
+def test_no_key_sends_noop(session):
+    session.reset()
+    session.hold.release()
+    play(session, NOOP, 5)
+    assert session.last_action == NOOP
+
+
+def test_the_side_panel_state_is_the_articles_preprocessing_of_the_live_frames(session):
+    session.reset()
+    play(session, UP, 15)  # 30 frames: six kept frames (every 5th)
+    state = session.state
+    assert state.shape == (4, 84, 84) and state.dtype == np.uint8
+    wrapper = session.view._wrapper
+    expected_newest = wrapper._resize_frame(wrapper._grayscale_frame(session.frame))[0].numpy()
+    assert np.array_equal(state[-1], expected_newest)  # frame 30 is a kept one
+    assert not np.array_equal(state[0], state[-1])  # the stack spans time
+
+
+def test_q_values_come_from_the_loaded_network(session):
+    session.reset()
+    play(session, NOOP, 10)
+    with torch.inference_mode():
+        x = torch.from_numpy(session.state).float().div(255).unsqueeze(0)
+        expected = session._network(x)[0].numpy()
+    assert session.q_values.shape == (3,)
+    assert np.allclose(session.q_values, expected)
+
+
+def test_a_game_ends_with_game_over_and_restart_clears_it():
+    game = PongSession(seed=1, max_frames=40, record=False)
+    for _ in range(30):
+        tick = game.tick(0.0)
+    assert tick.game_over and game.frame_number == 40
+    frames = game.frame_number
+    game.tick(0.0)
+    assert game.frame_number == frames  # nothing runs after game over
+    game.reset()
+    assert not game.game_over and game.frame_number == 0
+    game.close()
+
+
+def test_your_play_is_stored_as_experience(session, tmp_path):
+    session.reset()
+    play(session, UP, 30)
+    buffer = session.replay_buffer
+    assert buffer is not None and len(buffer) >= 10
+    path = session.save_buffer(tmp_path)
+    loaded = ReplayBuffer.from_file(path)
+    assert len(loaded) == len(buffer)
+    assert loaded.states.shape[1:] == (4, 84, 84)
+    assert int(loaded.actions[len(loaded) - 1]) == UP
+
+
+def test_watch_mode_with_no_checkpoint_plays_a_random_policy():
+    game = PongSession(mode="watch", seed=3, record=False)
+    actions = set()
+    for _ in range(120):
+        game.tick(0.0)
+        actions.add(game.last_action)
+    assert actions <= {NOOP, UP, DOWN} and len(actions) >= 2
+    assert game.replay_buffer is None
+    game.close()
+
+
+def test_a_broken_checkpoint_is_refused_in_one_line(tmp_path):
+    from dqn.checkpoint import CheckpointError
+
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"\x00not a checkpoint")
+    with pytest.raises(CheckpointError):
+        load_pong_agent(junk)
+    result = subprocess.run([sys.executable, "-m", "palace", "play", "--agent", str(junk)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("palace: error:") and "junk.pt" in lines[0]
+
+
+def test_absurd_cli_values_are_refused():
+    result = subprocess.run([sys.executable, "-m", "palace", "watch", "--epsilon", "3"],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and "--epsilon 3 is outside 0..1" in result.stderr

@@ -163,7 +163,7 @@ def test_experience_tuple_from_real_pong():
     assert "model index 2 (torch.int64)" in rows["a (action)"][1]
     assert rows["done"][0] == "False"
     image = next(b for b in blocks if isinstance(b, Image))
-    assert image.pixels.shape == (84, 8 * 84) and image.pixels.dtype == np.uint8
+    assert image.pixels.shape == (2 * 84, 4 * 84) and image.pixels.dtype == np.uint8
     assert image.pixels.max() > image.pixels.min()  # real frames, not zeros
 
 

@@ -451,16 +451,18 @@ def experience_tuple(action: Annotated[str, Choice(*MODEL_ACTION_CHOICES)] = "UP
          f"{tuple(next_states.shape)} {next_states.dtype}"],
         ["done", str(experience.done), f"{bool(done[0])} ({done.dtype})"],
     ]
-    strip = np.concatenate([experience.state.numpy(), experience.next_state.numpy()], axis=0)
-    picture = np.concatenate(list(strip), axis=1).astype(np.uint8)
+    # Top row: the four frames of s; bottom row: the four frames of s′.
+    rows_of_frames = [np.concatenate(list(stack.numpy()), axis=1)
+                      for stack in (experience.state, experience.next_state)]
+    picture = np.concatenate(rows_of_frames, axis=0).astype(np.uint8)
     return [
         Text(f"Model index {model_action} ({action}) → `map_model_action` → env action "
              f"**{env_action} ({ENV_ACTION_NAMES[env_action]})**, played for one agent step "
              "(4 blocks of 5 emulator frames)."),
         Table(["field", "as stored (Experience)", "as sampled (batch of 1)"], rows,
               title="The five things Kaa swallows"),
-        Image(picture, title="s: four frames, then s′: four frames",
-              caption="left 4 = state, right 4 = next state, each 84×84"),
+        Image(picture, title="s (top) and s′ (bottom), four frames each",
+              caption="each frame 84×84, oldest on the left"),
     ]
 
 

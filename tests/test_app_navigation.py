@@ -188,3 +188,31 @@ async def test_r_and_s_open_the_real_review_and_stats_screens(app):
         await pilot.pause()
         assert isinstance(app.screen, StatsScreen)
         await app.workers.wait_for_complete()
+
+
+async def test_a_card_with_a_leech_prompt_invites_a_new_story(app):
+    """Eight real lapses (through the real scheduler) on one prompt put a nudge on its card."""
+    from datetime import timedelta
+
+    from palace.review import scheduler, store
+
+    prompt_id = "plumb-line.first.recall"
+    conn = store.connect()
+    fsrs = scheduler.make_scheduler(conn, fuzz=False)
+    when = scheduler.now_utc() - timedelta(days=400)
+    for _ in range(scheduler.LEECH_LAPSES):
+        scheduler.rate(conn, fsrs, prompt_id, 4, when=when)  # Easy: learned (Review state)
+        when += timedelta(days=20)
+        scheduler.rate(conn, fsrs, prompt_id, 1, when=when)  # Again on a learned prompt: a lapse
+        when += timedelta(days=1)
+        scheduler.rate(conn, fsrs, prompt_id, 4, when=when)
+        when += timedelta(days=20)
+    conn.close()
+    async with app.run_test(size=(80, 24)) as pilot:
+        app.open_card("plumb-line.first")
+        await settle(app, pilot)
+        assert "keeps slipping (8 lapses)" in str(app.screen.query_one("#leech-nudge").render())
+        app.pop_screen()
+        app.open_card("plumb-line.second")
+        await settle(app, pilot)
+        assert not app.screen.query("#leech-nudge")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import VerticalScroll
@@ -81,6 +82,30 @@ class CardScreen(Screen):
     def on_mount(self) -> None:
         self.title = f"{self.card.object} — {self.card.concept}"
         self.query_one("#card", VerticalScroll).focus()
+        self.load_leeches()
+
+    @work(thread=True, group="leeches")
+    def load_leeches(self) -> None:
+        """Prompts of this card that keep lapsing: the story is not sticking (SQLite, a thread)."""
+        try:
+            from palace.review.progress import leech_ids
+        except ImportError:
+            return
+        try:
+            leeches = leech_ids()
+        except Exception:  # a broken database is reported by the map and review, not here
+            return
+        mine = {p.id: leeches[p.id] for p in self.card.prompts if p.id in leeches}
+        if mine:
+            self.app.call_from_thread(self._show_leech_nudge, max(mine.values()))
+
+    def _show_leech_nudge(self, lapses: int) -> None:
+        nudge = Static(
+            f"⚑ This card keeps slipping ({lapses} lapses). Its story is not sticking: "
+            "rewrite it in your own words, with a stranger, louder, more personal picture.",
+            id="leech-nudge",
+        )
+        self.query_one("#card", VerticalScroll).mount(nudge, after=self.query_one("#card-title"))
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
         if event.button.id == "quiz":

@@ -13,7 +13,7 @@ from textual.widgets import DataTable, Static
 
 # Keys the app itself answers on every screen.
 APP_KEYS = [
-    ("ctrl+p", "Command palette: jump to a room, a card (type its object or concept), review, play, stats"),
+    ("ctrl+p", "Commands: jump to a room or a card (by object or concept), review, play, stats"),
     ("ctrl+q", "Quit the palace"),
 ]
 

@@ -116,7 +116,8 @@ def save_checkpoint(
         "step": int(agent.step),
         "episode": int(agent.episode),
         "epsilon": float(agent.epsilon),
-        "versions": {"torch": torch.__version__, "dqn": dqn_version()},
+        # str(): torch.__version__ is a TorchVersion object, which weights_only loading refuses.
+        "versions": {"torch": str(torch.__version__), "dqn": dqn_version()},
         "architecture": describe_architecture(agent.q_online, obs_shape, n_actions),
         "agent": agent.state_dict(),
         "extra": dict(extra or {}),
@@ -148,14 +149,17 @@ def load_checkpoint(path: str | os.PathLike[str], map_location: Any = "cpu") -> 
     try:
         payload = torch.load(path, map_location=map_location, weights_only=True)
     except pickle.UnpicklingError as exc:
-        if "weights only" in str(exc).lower():
+        # The weights-only unpickler names a function or class it refused to import as an
+        # unsupported GLOBAL; other complaints (unknown opcodes) just mean foreign bytes.
+        if "global" in str(exc).lower():
             raise CheckpointError(
                 f"{path}: refused, it holds objects that would run code when loaded "
                 f"(only tensors and plain values are allowed)"
             ) from None
-        raise CheckpointError(f"{path}: not a checkpoint ({_one_line(exc)})") from None
-    except (RuntimeError, EOFError, OSError, ValueError, KeyError, AttributeError) as exc:
-        # torch reports a truncated zip or foreign bytes as RuntimeError / EOFError.
+        raise CheckpointError(f"{path}: not a checkpoint (bytes that are no torch file)") from None
+    except Exception as exc:  # noqa: BLE001
+        # Foreign bytes reach torch's unpickler, which fails in many ways (RuntimeError for a
+        # truncated zip, EOFError, even IndexError); all of them mean "not a checkpoint".
         raise CheckpointError(f"{path}: not a readable checkpoint, truncated or damaged "
                               f"({_one_line(exc)})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:

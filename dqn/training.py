@@ -281,11 +281,15 @@ class EvalResult(NamedTuple):
 
 
 def evaluate(agent: AgentDQN, env: gym.Env, episodes: int = 10, epsilon: float = 0.0,
-             seed: int | None = None, record: bool = False) -> EvalResult:
+             seed: int | None = None, record: bool = False,
+             render: Callable[[gym.Env], np.ndarray] | None = None) -> EvalResult:
     """Play `episodes` episodes at ε (no learning); `record` keeps the first one's rgb frames.
 
-    `env` must be made with render_mode="rgb_array" to record.
+    Frames come from `render(env)` if given, else from `env.render()` (then `env` must be
+    made with render_mode="rgb_array"). ε's coin has its own generator seeded from `seed`,
+    so evaluating never shifts the agent's training random stream.
     """
+    render = render or (lambda e: e.render())
     returns: list[float] = []
     frames: list[np.ndarray] = []
     coin = random.Random(seed)
@@ -297,7 +301,7 @@ def evaluate(agent: AgentDQN, env: gym.Env, episodes: int = 10, epsilon: float =
             state, _ = env.reset()
         keep = record and index == 0
         if keep:
-            frames.append(np.asarray(env.render()))
+            frames.append(np.asarray(render(env)))
         total = 0.0
         while True:
             if coin.random() < epsilon:
@@ -307,7 +311,7 @@ def evaluate(agent: AgentDQN, env: gym.Env, episodes: int = 10, epsilon: float =
             state, reward, terminated, truncated, _ = env.step(action)
             total += float(reward)
             if keep:
-                frames.append(np.asarray(env.render()))
+                frames.append(np.asarray(render(env)))
             if terminated or truncated:
                 break
         returns.append(total)

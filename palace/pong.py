@@ -126,6 +126,11 @@ class PongSession:
         from ale_py import ALEInterface, LoggerMode
 
         ALEInterface.setLoggerMode(LoggerMode.Error)  # its banner would scribble over the screen
+        import torch
+
+        # One 84×84 stack and one forward pass per kept frame are tiny: a second intra-op
+        # thread only adds hand-over cost, and competes with the UI thread for the cores.
+        torch.set_num_threads(1)
         self.mode = mode
         self.agent = agent
         self.epsilon = epsilon

@@ -57,6 +57,10 @@ class PlayScreen(Screen):
         self.error: str | None = None
         self.last_tick: Any = None
         self._draw_times: deque[float] = deque(maxlen=90)
+        # Seconds spent per stage over all drawn frames (for bench/pong_fps.py).
+        self.stage_seconds: dict[str, float] = {"emulation": 0.0, "preprocessing": 0.0,
+                                                 "q_values": 0.0, "drawing": 0.0}
+        self.frames_shown = 0
         from palace.pong import ActionHold
 
         self.hold = ActionHold()
@@ -122,6 +126,14 @@ class PlayScreen(Screen):
 
     # ---- drawing (UI thread) ----
     def _show(self, tick: Any) -> None:
+        start = time.perf_counter()
+        self._draw(tick)
+        for stage, seconds in tick.timings.items():
+            self.stage_seconds[stage] += seconds
+        self.stage_seconds["drawing"] += time.perf_counter() - start
+        self.frames_shown += 1
+
+    def _draw(self, tick: Any) -> None:
         self.last_tick = tick
         self._draw_times.append(time.monotonic())
         self.query_one("#board", FrameView).update(tick.frame)

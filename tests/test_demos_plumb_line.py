@@ -210,7 +210,7 @@ def test_fill_buffer_zero_percent_and_bounds():
     ("stored_max_after_sampling", 255),
     ("greedy_q_shape", (1, 3)),
     ("pong_state_shape", (4, 84, 84)),
-    ("noop_share_at_epsilon_one", 0.3),
+    ("env_actions_reduced_to_noop", 2),
     ("fill_twenty_percent", 40),
 ])
 def test_predictions(name, expected):

@@ -25,25 +25,11 @@ def _experience(state: Any, action: int = 0, reward: float = 0.0, done: bool = F
     return Experience(state, action, reward, state, done)
 
 
-def noop_share_at_epsilon_one() -> float:
-    """Share of NOOP among 3,000 fully random select_action calls, to one decimal.
+def env_actions_reduced_to_noop() -> int:
+    """How many of Pong's 6 env actions map_env_action turns into NOOP (NOOP and FIRE: 2)."""
+    from dqn.actions import ENV_ACTION_NAMES, map_env_action
 
-    At ε = 1 the network is never asked, so a small MLP agent with Pong's action maps stands in
-    for the CNN one (building two Nature CNNs would be the slowest part, for nothing).
-    """
-    import gymnasium
-
-    from dqn.actions import ENV_ACTION_NAMES, map_env2model
-    from dqn.agent import AgentDQN
-    from palace.demos.plumb_line import seed_config
-
-    agent = AgentDQN(seed_config().with_overrides({"network": "mlp"}), (4,), 3)
-
-    class _Env:  # select_action only reads env.action_space
-        action_space = gymnasium.spaces.Discrete(len(ENV_ACTION_NAMES), seed=0)
-
-    picks = [map_env2model(agent.select_action(_Env, 1.0, None)) for _ in range(3000)]
-    return round(picks.count(0) / 3000, 1)
+    return sum(map_env_action(action) == 0 for action in range(len(ENV_ACTION_NAMES)))
 
 
 def map_leftfire() -> int:

@@ -103,7 +103,8 @@ def test_action_space_maps_counts_and_fire_check() -> None:
     assert [r[4] for r in mapping.rows] == [0, 0, 2, 1, 2, 1]
     assert sum(r[1] for r in counts.rows) == 1_000
     assert all(250 < r[1] < 420 for r in counts.rows)  # each model action gets about a third
-    assert [r[2] for r in fire.rows] == ["yes", "yes", "yes"]
+    assert [r[2] for r in fire.rows] == ["yes", "yes", "yes"]  # FIRE never changes the picture
+    assert all(len(r[3].split(", ")) == 1 for r in fire.rows)  # one byte of RAM notices the button
 
 
 def test_action_space_other_values() -> None:

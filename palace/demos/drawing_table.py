@@ -219,7 +219,7 @@ def frame_stack(
 @demo("Pong's 6 actions reduced to 3")
 def action_space(
     draws: Annotated[int, Range(10, 10_000)] = 1_000,
-    check_frames: Annotated[int, Range(0, 600)] = 100,
+    check_frames: Annotated[int, Range(0, 600)] = 150,
     seed: Annotated[int, Range(0, 10_000)] = 0,
 ) -> list[Block]:
     """The mapping table, `draws` random env actions folded to 3, and proof that FIRE does nothing."""
@@ -234,17 +234,26 @@ def action_space(
         env = pong_env()
         env.action_space.seed(seed)
         sampled = [int(env.action_space.sample()) for _ in range(draws)]
+        ale = env.unwrapped.ale
+        console_action = ale.getMinimalActionSet()  # env action index -> the console's action code
+        env.reset()
+        start = ale.cloneState()  # rewinding to it is ~400× cheaper than a reset
         same = {}
         for plain, fired in ((0, 1), (2, 4), (3, 5)):
             runs = []
             for action in (plain, fired):
-                frame, _ = env.reset()
-                frames = [frame]
+                ale.restoreState(start)
+                screens, memories = [], []
                 for _ in range(check_frames):
-                    frame, *_ = env.step(action)
-                    frames.append(frame)
-                runs.append(frames)
-            same[(plain, fired)] = all(np.array_equal(a, b) for a, b in zip(*runs, strict=True))
+                    ale.act(console_action[action])
+                    screens.append(ale.getScreen())  # palette indices: same picture iff equal
+                    memories.append(ale.getRAM())
+                runs.append((screens, memories))
+            (screens_a, ram_a), (screens_b, ram_b) = runs
+            pictures = all(np.array_equal(x, y) for x, y in zip(screens_a, screens_b, strict=True))
+            # Which of the console's 128 bytes of RAM ever differ between the two runs.
+            ram_bytes = sorted({int(i) for x, y in zip(ram_a, ram_b, strict=True) for i in np.flatnonzero(x != y)})
+            same[(plain, fired)] = (pictures, ram_bytes)
     counts = {index: 0 for index in range(len(MODEL_ACTION_NAMES))}
     for action in sampled:
         counts[map_env2model(map_env_action(action))] += 1
@@ -254,10 +263,13 @@ def action_space(
         Table(["model action", "draws", "share"],
               [[MODEL_ACTION_NAMES[i], n, f"{n / draws:.1%}"] for i, n in counts.items()],
               title=f"{draws:,} random env actions, reduced"),
-        Table(["plain", "with FIRE", f"identical frames over {check_frames} frames"],
-              [[ENV_ACTION_NAMES[p], ENV_ACTION_NAMES[f], "yes" if ok else "no"] for (p, f), ok in same.items()],
+        Table(["plain", "with FIRE", f"same picture on all {check_frames} frames", "RAM bytes that differ"],
+              [[ENV_ACTION_NAMES[p], ENV_ACTION_NAMES[f], "yes" if pictures else "no",
+                ", ".join(map(str, ram)) or "none"] for (p, f), (pictures, ram) in same.items()],
               title="Does FIRE change anything in Pong?"),
-        Text("Each pair of actions produces the same frames on the real emulator, so the model only "
+        Text("Each pair of actions draws exactly the same game, frame after frame; the only trace of the "
+             "button is one byte of the console's memory, which the game never turns into anything visible. "
+             "So the model only "
              "needs NOOP, DOWN (env LEFT, 3) and UP (env RIGHT, 2). A random env action still lands on "
              "each of the three about a third of the time."),
     ]
@@ -265,7 +277,7 @@ def action_space(
 
 @demo("The reward signal of a random agent")
 def reward_signal(
-    steps: Annotated[int, Range(5, 40)] = 30,
+    steps: Annotated[int, Range(5, 40)] = 25,
     seed: Annotated[int, Range(0, 10_000)] = 0,
 ) -> list[Block]:
     """A random agent plays `steps` agent steps through the real wrapper; every reward it gets."""

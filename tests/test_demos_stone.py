@@ -35,15 +35,17 @@ def test_bellman_target_rows_add_up(params: dict) -> None:
     table = of(blocks, Table)[0]
     assert len(table.rows) == int(params.get("batch_size", 6))
     gamma = get_preset("seed").gamma
-    for _, action, r, g, q_values, best, mask, y, y_done in table.rows:
+    assert table.title.endswith(f"γ = {gamma:g}")
+    for _, action, r, best, mask, y, y_done in table.rows:
         assert action in ("NOOP", "DOWN", "UP")
-        assert float(g) == gamma
-        values = [float(v) for v in q_values.split()]
-        assert len(values) == 3  # one Q-value per reduced action
-        best_value = float(best.split()[0])
-        assert best_value == pytest.approx(max(values), abs=1e-3)
-        assert float(y) == pytest.approx(float(r) + gamma * best_value * float(mask), abs=1e-3)
+        best_value, best_action = best.split()
+        assert best_action in ("NOOP", "DOWN", "UP")
+        assert float(y) == pytest.approx(float(r) + gamma * float(best_value) * float(mask), abs=1e-3)
         assert float(y_done) == float(r)  # the mask leaves only the reward
+    note = of(blocks, Text)[0].markdown
+    dog = dict(part.split() for part in note.split(";")[0].removeprefix("Row 0: Q_target(s′, ·) = ").split(", "))
+    assert len(dog) == 3  # one Q-value per reduced action, and the max is the one in the table
+    assert max(float(v) for v in dog.values()) == pytest.approx(float(table.rows[0][3].split()[0]), abs=1e-3)
     assert "no_grad" in of(blocks, Text)[0].markdown
 
 

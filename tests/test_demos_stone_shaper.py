@@ -82,7 +82,7 @@ def test_seeding_same_seed_same_run_and_the_apps_generators_are_left_alone() -> 
     np.random.seed(123)
     blocks = run("seeding")
     assert (random.random(), float(np.random.rand())) == expected
-    first, again, other = zip(*[row[1:] for row in of(blocks, Table)[0].rows], strict=True)
+    first, again, other = [row[1:] for row in of(blocks, Table)[0].rows]
     assert first == again
     assert first != other
     assert "**identical**" in of(blocks, Text)[0].markdown
@@ -90,8 +90,10 @@ def test_seeding_same_seed_same_run_and_the_apps_generators_are_left_alone() -> 
 
 def test_seeding_with_the_same_number_twice() -> None:
     rows = of(run("seeding", seed=5, other_seed=5, actions=10), Table)[0].rows
-    assert all(row[1] == row[2] == row[3] for row in rows)
-    assert len(rows[0][1].split()) == 10
+    assert rows[0][1:] == rows[1][1:] == rows[2][1:]
+    assert len(rows[0][1]) == 10 and set(rows[0][1]) <= {"0", "1"}  # one digit per action
+    assert len(rows[0][2].split()) == 8  # a batch of 8 distinct slots
+    assert len(set(rows[0][2].split())) == 8
 
 
 @pytest.mark.parametrize("episodes", [6, 2])

@@ -161,17 +161,17 @@ def bellman_target(batch_size: Annotated[int, Range(1, 16)] = 6,
     rows = []
     for i in range(batch_size):
         rows.append([
-            i, ACTION_NAMES[int(actions[i])], f"{float(rewards[i]):+.0f}", f"{gamma:g}",
-            " ".join(f"{v:+.3f}" for v in q_next[i].tolist()),
-            f"{float(best.values[i]):+.4f} ({ACTION_NAMES[int(best.indices[i])]})",
+            i, ACTION_NAMES[int(actions[i])], f"{float(rewards[i]):+.0f}",
+            f"{float(best.values[i]):+.4f} {ACTION_NAMES[int(best.indices[i])]}",
             f"{float(mask[i]):.0f}", _f(float(y[i])), _f(float(rewards[i])),
         ])
-    table = Table(
-        ["row", "a", "r", "γ", "Q_target(s′, ·)", "max_a′", "1 − done", "y", "y if done"], rows,
-        title=f"{batch_size} real transitions sampled from {len(buffer)} (sampler seed {seed})")
+    table = Table(["row", "a", "r", "max_a′ Q_target(s′, a′)", "1 − done", "y", "y if done"], rows,
+                  title=f"{batch_size} of {len(buffer)} real transitions (sampler seed {seed}), γ = {gamma:g}")
+    dog = ", ".join(f"{name} {v:+.4f}" for name, v in zip(ACTION_NAMES, q_next[0].tolist(), strict=True))
     scored = int((rewards != 0).sum())
     ended = int(done.sum())
-    notes = (f"y = r + {gamma:g} · max_a′ Q_target(s′, a′) · (1 − done), computed for every row "
+    notes = (f"Row 0: Q_target(s′, ·) = {dog}; Max the dog throws the biggest. "
+             f"y = r + {gamma:g} · max_a′ Q_target(s′, a′) · (1 − done) is computed for every row "
              f"at once under no_grad. In this batch {scored} transition(s) carry a point "
              f"(r = ±1) and {ended} end(s) the game. The last column shows what the tea's mask "
              "would do: with done = True the future vanishes and y is just r. The Q-values are "

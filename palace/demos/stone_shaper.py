@@ -210,16 +210,15 @@ def seeding(seed: Annotated[int, Range(0, 1_000_000)] = 42,
     """Three short runs (seed, seed again, another seed): ε-greedy actions, batch slots, a weight."""
     first, again, other = seeded_runs(seed, other_seed, actions, epsilon)
 
-    def show(values: list) -> str:
-        return " ".join(f"{v:.5f}" if isinstance(v, float) else str(v) for v in values)
+    def show(values: list, sep: str = " ") -> str:
+        return sep.join(f"{v:.5f}" if isinstance(v, float) else str(v) for v in values)
 
-    rows = []
-    for key, label in (("actions", f"{actions} ε-greedy actions (ε = {epsilon:g})"),
-                       ("slots", "slots of one sampled batch of 8"),
-                       ("weight", "q_online's first weight")):
-        rows.append([label, show(first[key]), show(again[key]), show(other[key])])
-    table = Table(["what", f"seed {seed}", f"seed {seed} again", f"seed {other_seed}"], rows,
-                  title="set_config_seed, then a cartpole-preset agent and a replay buffer")
+    rows = [[label, show(run["actions"], ""), show(run["slots"]), show(run["weight"])]
+            for label, run in ((f"seed {seed}", first), (f"seed {seed} again", again),
+                               (f"seed {other_seed}", other))]
+    table = Table(["run", "actions", "batch slots", "1st weight"], rows,
+                  title=f"set_config_seed, then {actions} ε-greedy actions (ε = {epsilon:g}) of a "
+                        "cartpole-preset agent, one batch of 8 from a replay buffer, q_online's first weight")
     same = first == again
     differs = sum(a != b for a, b in zip(first["actions"], other["actions"], strict=True))
     verdict = (f"Same seed: the two runs are **{'identical' if same else 'DIFFERENT'}**. "
@@ -272,7 +271,7 @@ def episode_summary(episodes: Annotated[int, Range(1, 12)] = 6,
         rows.append([end.episode, end.length, f"{sum(s.reward for s in own):.0f}",
                      f"{end.total_reward:.0f}", len(losses),
                      "—" if end.mean_loss is None else f"{end.mean_loss:.4f}", f"{end.epsilon:.3f}"])
-    table = Table(["episode", "steps", "Σ step rewards", "total_reward", "training steps",
+    table = Table(["episode", "steps", "Σ rewards", "total_reward", "trained",
                    "mean_loss", "ε after"], rows,
                   title="what the sculptor chisels (EpisodeEvent), next to the steps it sums")
     rewards = [e.total_reward for e in ends]

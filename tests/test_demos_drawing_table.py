@@ -119,7 +119,7 @@ def test_reward_signal_of_a_random_agent() -> None:
         blocks = run("reward_signal", **params)
         series = next(b for b in blocks if isinstance(b, Series))
         steps, frames, won, lost, silent = tables(blocks)[0].rows[0]
-        assert steps == params.get("steps", 30) and frames == 20 * steps
+        assert steps == params.get("steps", 25) and frames == 20 * steps
         assert won + lost + silent == steps and lost >= 1  # a random agent loses points quickly
         assert set(series.lines["reward"]) <= {-1.0, 0.0, 1.0}
         assert series.lines["running total"][-1] == won - lost

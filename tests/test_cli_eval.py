@@ -1,0 +1,92 @@
+"""`palace eval`: mean ± std on a real checkpoint, the GIF, and one-line refusals."""
+
+from __future__ import annotations
+
+import os
+import re
+
+import pytest
+
+from palace.cli import main
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    """A real CartPole checkpoint from a short training run (the training session API)."""
+    from dqn.config import get_preset
+    from dqn.training import new_session
+
+    run = tmp_path_factory.mktemp("run")
+    config = get_preset("cartpole").with_overrides(
+        {"total_steps": "200", "episodes": "0", "learning_starts": "50", "batch_size": "16"})
+    session = new_session(config, run)
+    for _ in session.events():
+        pass
+    session.env.close()
+    return run / "last"
+
+
+def _refused(capsys, argv: list[str]) -> str:
+    assert main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("palace: error: "), lines
+    return lines[0]
+
+
+def test_eval_reports_mean_and_std_and_is_reproducible(capsys, checkpoint):
+    assert main(["eval", str(checkpoint), "--episodes", "4", "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    match = re.search(r"mean return (\d+\.\d\d) ± (\d+\.\d\d) over 4 episodes at ε = 0, seed 3",
+                      out)
+    assert match, out
+    returns = [float(r) for r in out.split("returns: ")[1].split(",")]
+    assert len(returns) == 4 and all(r >= 8 for r in returns)  # CartPole lasts ≥ 8 steps
+    mean = sum(returns) / 4
+    assert float(match.group(1)) == pytest.approx(mean, abs=0.006)
+    assert main(["eval", str(checkpoint), "--episodes", "4", "--seed", "3"]) == 0
+    assert capsys.readouterr().out == out  # greedy + same seed: the same games
+
+
+def test_eval_at_epsilon_one_plays_randomly(capsys, checkpoint):
+    assert main(["eval", str(checkpoint), "--episodes", "3", "--epsilon", "1"]) == 0
+    assert "at ε = 1," in capsys.readouterr().out
+
+
+def test_gif_of_one_episode(capsys, checkpoint, tmp_path):
+    from PIL import Image
+
+    gif = tmp_path / "cartpole.gif"
+    assert main(["eval", str(checkpoint), "--episodes", "1", "--gif", str(gif)]) == 0
+    out = capsys.readouterr().out
+    frames = int(re.search(r"\((\d+) frames\)", out).group(1))
+    returns = float(out.split("returns: ")[1].splitlines()[0])
+    assert frames == returns + 1  # the reset frame, then one per step (CartPole: +1 a step)
+    with Image.open(gif) as image:
+        assert image.format == "GIF" and image.is_animated and image.size == (300, 200)
+    assert [p.name for p in tmp_path.iterdir()] == ["cartpole.gif"]  # no temp file left
+
+
+@pytest.mark.parametrize(("extra", "words"), [
+    (["--episodes", "0"], "--episodes: must be at least 1, got 0"),
+    (["--episodes", "two"], "--episodes: expected a whole number"),
+    (["--epsilon", "1.5"], "--epsilon: must be in 0..1"),
+    (["--epsilon", "nan"], "--epsilon: must be in 0..1"),
+    (["--seed", "-2"], "--seed: must be 0 or more"),
+    (["--gif", "out.png"], "the file name must end in .gif"),
+    (["--gif", "no/such/folder/out.gif"], "folder no/such/folder does not exist"),
+])
+def test_bad_options_are_refused(capsys, checkpoint, extra, words):
+    assert words in _refused(capsys, ["eval", str(checkpoint), *extra])
+
+
+def test_bad_checkpoints_are_refused_in_one_line(capsys, tmp_path, checkpoint):
+    missing = tmp_path / "missing.pt"
+    assert f"{missing}: no such checkpoint file" in _refused(capsys, ["eval", str(missing)])
+    noise = tmp_path / "noise.pt"
+    noise.write_bytes(os.urandom(2048))
+    assert f"{noise}: not a checkpoint" in _refused(capsys, ["eval", str(noise)])
+    cut = tmp_path / "cut.pt"
+    cut.write_bytes(checkpoint.read_bytes()[:5000])
+    assert "truncated or damaged" in _refused(capsys, ["eval", str(cut)])
+    line = _refused(capsys, ["eval", str(checkpoint.parent)])
+    assert "is a folder" in line and "did you mean" in line

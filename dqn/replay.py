@@ -296,10 +296,11 @@ def _load(path: Path, kind: str) -> dict[str, Any]:
 
 
 def build_replay_buffer(config: Any, state_shape: Sequence[int], device: torch.device | str = "cpu",
-                        map_env2model: Callable[[int], int] = identity_action) -> ReplayBuffer | BinaryReplayBuffer:
-    """The buffer a Config asks for (`replay` = uniform | binary; frames lives in replay_frames).
+                        map_env2model: Callable[[int], int] = identity_action) -> Any:
+    """The buffer a Config asks for: `replay` = uniform | binary | frames.
 
-    Image states are stored as uint8, vector states (CartPole) as float32.
+    Image states are stored as uint8, vector states (CartPole) as float32. `frames` (one stored
+    frame per transition, dqn.replay_frames) needs stacked image states [stack, H, W].
     """
     state_dtype = torch.uint8 if len(tuple(state_shape)) == 3 else torch.float32
     if config.replay == "uniform":
@@ -308,4 +309,12 @@ def build_replay_buffer(config: Any, state_shape: Sequence[int], device: torch.d
     if config.replay == "binary":
         return BinaryReplayBuffer(config.buffer_size, state_shape, config.batch_size, device,
                                   map_env2model, state_dtype, seed=config.seed)
-    raise ValueError(f"replay {config.replay!r} is not built here (see dqn.replay_frames)")
+    if config.replay == "frames":
+        if len(tuple(state_shape)) != 3:
+            raise ValueError(f"replay 'frames' needs stacked image states, got shape {tuple(state_shape)}")
+        from dqn.replay_frames import FrameReplayBuffer  # imports this module: import it late
+
+        stack, *frame_shape = (int(d) for d in state_shape)
+        return FrameReplayBuffer(config.buffer_size, frame_shape, stack, config.batch_size,
+                                 device, map_env2model, seed=config.seed)
+    raise ValueError(f"unknown replay {config.replay!r}")

@@ -4,7 +4,13 @@ import pytest
 import torch
 
 from dqn.actions import map_env2model
-from dqn.replay import BinaryReplayBuffer, Experience, ReplayBuffer, ReplayFileError
+from dqn.replay import (
+    BinaryReplayBuffer,
+    Experience,
+    ReplayBuffer,
+    ReplayFileError,
+    build_replay_buffer,
+)
 
 SHAPE = (4, 84, 84)
 
@@ -157,3 +163,19 @@ def test_binary_buffer_round_trip_and_wrong_kind(tmp_path):
     assert all(torch.equal(x, y) for x, y in zip(loaded.sample_batch(), buffer.sample_batch(), strict=True))
     with pytest.raises(ReplayFileError, match="binary"):
         ReplayBuffer.from_file(path)
+
+
+def test_build_replay_buffer_follows_the_config():
+    from dqn.config import get_preset
+
+    seed = get_preset("seed")
+    uniform = build_replay_buffer(seed.with_overrides({"buffer_size": "10"}), SHAPE)
+    assert isinstance(uniform, ReplayBuffer) and uniform.states.dtype == torch.uint8
+    binary = build_replay_buffer(seed.with_overrides({"buffer_size": "10", "replay": "binary"}), SHAPE)
+    assert isinstance(binary, BinaryReplayBuffer) and binary.batch_size == 128
+    vector = build_replay_buffer(get_preset("cartpole"), (4,))
+    assert vector.states.dtype == torch.float32 and vector.size == 10_000
+    frames = build_replay_buffer(get_preset("nature").with_overrides({"buffer_size": "10", "replay": "frames"}), SHAPE)
+    assert type(frames).__name__ == "FrameReplayBuffer" and frames.batch_size == 32
+    with pytest.raises(ValueError, match="frames"):
+        build_replay_buffer(get_preset("cartpole").with_overrides({"replay": "frames"}), (4,))

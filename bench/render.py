@@ -4,7 +4,8 @@
 
 Uses real ALE Pong frames (a short random-play episode), so the colour runs are the real ones.
 Prints ms per frame for: the conversion at a 100×32 target, at full size (160×105 cells), and
-FrameView.update() in a headless app (conversion + diffing + refresh bookkeeping). Target ≤ 3 ms.
+FrameView.update() in a headless app (conversion + diffing + refresh bookkeeping); then update()
+plus rendering every line of the widget to the ANSI text a terminal gets (a full repaint). Target ≤ 3 ms per conversion.
 """
 
 from __future__ import annotations
@@ -68,6 +69,34 @@ async def time_widget(frames: list[np.ndarray], size: tuple[int, int]) -> list[f
     return times
 
 
+async def time_painted(frames: list[np.ndarray], size: tuple[int, int]) -> list[float]:
+    """update() plus turning every line of the widget into the ANSI text a terminal receives.
+
+    That is a full repaint (an upper bound: the compositor only re-renders changed rows).
+    """
+    from textual.app import App, ComposeResult
+
+    from palace.widgets.frame import FrameView
+
+    class Bench(App):
+        def compose(self) -> ComposeResult:
+            yield FrameView(frames[0], pixel_aspect=1.75)
+
+    app = Bench()
+    times = []
+    async with app.run_test(size=size) as pilot:
+        view = app.query_one(FrameView)
+        await pilot.pause()
+        console = app.console
+        for frame in frames:
+            start = time.perf_counter()
+            view.update(frame)
+            for y in range(view.size.height):
+                view.render_line(y).render(console)
+            times.append((time.perf_counter() - start) * 1000)
+    return times
+
+
 def report(label: str, times: list[float]) -> None:
     times = sorted(times)
     p95 = times[int(len(times) * 0.95) - 1]
@@ -84,7 +113,8 @@ def main() -> None:
     report("to_rows at full size 160x105 cells", time_conversion(frames, 160, 105))
     report("FrameView.update in a 100x32 terminal", asyncio.run(time_widget(frames, (100, 32))))
     report("FrameView.update in a 200x60 terminal", asyncio.run(time_widget(frames, (200, 60))))
-    print("target: <= 3 ms per frame")
+    report("update + every line to ANSI, 100x32", asyncio.run(time_painted(frames, (100, 32))))
+    print("target: <= 3 ms per frame (conversion); the game needs 30+ painted frames/s")
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ import termios
 import time
 
 HEADLESS = """
-import asyncio, sys
+import asyncio, sys, time
 from palace.app import PalaceApp
 from palace.screens.map import MapScreen
 
@@ -38,30 +38,32 @@ async def main():
         while not isinstance(app.screen, MapScreen):
             await pilot.pause(0.005)
         await pilot.pause()  # one refresh: the map is painted
-        print("MAP", flush=True)
+        print("MAP", time.process_time(), flush=True)
         heavy = [m for m in ("torch", "gymnasium", "ale_py") if m in sys.modules]
         print("HEAVY", heavy, flush=True)
 asyncio.run(main())
 """
 
 
-def headless_once() -> tuple[float, str]:
+def headless_once() -> tuple[float, float, str]:
     env = dict(os.environ, PALACE_HOME=tempfile.mkdtemp())
     start = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-c", HEADLESS], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
     assert proc.stdout is not None
     elapsed = None
+    cpu = 0.0
     heavy = ""
     for line in proc.stdout:
         if line.startswith("MAP") and elapsed is None:
             elapsed = time.perf_counter() - start
+            cpu = float(line.split()[1])
         if line.startswith("HEAVY"):
             heavy = line.strip()
     proc.wait()
     if elapsed is None:
         raise SystemExit(f"the headless app did not show its map:\n{proc.stderr.read()}")
-    return elapsed, heavy
+    return elapsed, cpu, heavy
 
 
 def pty_once(command: list[str], marker: bytes, timeout: float = 20.0) -> float:
@@ -105,10 +107,14 @@ def main() -> None:
     args = parser.parse_args()
 
     headless = [headless_once() for _ in range(args.runs)]
-    times = [t for t, _ in headless]
+    times = [t for t, _, _ in headless]
+    cpu = [c for _, c, _ in headless]
     print(f"headless, spawn → map painted:   median {statistics.median(times) * 1000:6.0f} ms  "
           f"(min {min(times) * 1000:.0f}, max {max(times) * 1000:.0f}, {args.runs} runs)")
-    print(f"  heavy modules loaded at that point: {headless[0][1].removeprefix('HEAVY ')}")
+    # CPU time is what the start-up costs on an idle machine; wall time also counts waiting for
+    # the other processes on a busy one.
+    print(f"  CPU time of the process by then: median {statistics.median(cpu) * 1000:6.0f} ms")
+    print(f"  heavy modules loaded at that point: {headless[0][2].removeprefix('HEAVY ')}")
 
     palace_cmd = shutil.which("palace") or os.path.join(os.path.dirname(sys.executable), "palace")
     if os.path.exists(palace_cmd):

@@ -112,7 +112,8 @@ class MapScreen(Screen):
         boxes = list(self.query(RoomBox))
         if boxes:
             min(boxes, key=lambda box: box.room.number).focus()
-        self.load_progress()
+        # After the first paint: the review store (fsrs, SQLite) is not needed to show the map.
+        self.call_after_refresh(self.load_progress)
 
     def on_screen_resume(self) -> None:
         # Back from a review: the due counts have changed.

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 from rich.segment import Segment
+from rich.style import Style
 from textual.geometry import Region, Size
 from textual.strip import Strip
 from textual.widget import Widget
@@ -45,6 +46,10 @@ class FrameView(Widget):
         self._rows: list[Strip] = []  # one strip per cell row of the picture
         self._layout: tuple[int, int, int, int] = (0, 0, 0, 0)  # cols, rows, left, top
         self._drawn_for: Size | None = None  # the widget size the rows were made for
+        # Full-width lines as painted, built on first paint and kept until that row changes:
+        # unchanged rows then cost nothing, and Strip keeps its rendered ANSI too.
+        self._lines: dict[int, Strip] = {}
+        self._blank_style: Style | None = None  # rich_style is costly to compute per line
         self.frames_drawn = 0
         self.rows_repainted = 0  # cell rows repainted by the last update (for tests and bench)
         if pixels is not None:
@@ -90,10 +95,12 @@ class FrameView(Widget):
         self._layout = layout
         if full:
             self._rows = [Strip.blank(0)] * rows
+            self._lines.clear()
         if len(changed):
             new_rows = halfblock.pairs_to_rows(pairs[changed])
             for row, segments in zip(changed.tolist(), new_rows, strict=True):
                 self._rows[row] = Strip(segments, cols)
+                self._lines.pop(row, None)
         self._pairs = pairs
         self.frames_drawn += 1
         self.rows_repainted = len(changed)
@@ -113,10 +120,15 @@ class FrameView(Widget):
             self._redraw(full=True, repaint=False)
         width = self.size.width
         cols, rows, left, top = self._layout
-        blank_style = self.rich_style
+        if self._blank_style is None:
+            self._blank_style = self.rich_style
+        blank_style = self._blank_style
         row = y - top
         if not 0 <= row < rows or row >= len(self._rows):
             return Strip.blank(width, blank_style)
+        line = self._lines.get(row)
+        if line is not None:
+            return line
         picture = self._rows[row]
         right = width - left - cols
         segments: list[Segment] = []
@@ -125,4 +137,11 @@ class FrameView(Widget):
         segments.extend(picture)
         if right > 0:
             segments.append(Segment(" " * right, blank_style))
-        return Strip(segments, width)
+        line = self._lines[row] = Strip(segments, width)
+        return line
+
+    def notify_style_update(self) -> None:
+        # The theme or the CSS changed: the background around the picture must follow.
+        super().notify_style_update()
+        self._blank_style = None
+        self._lines.clear()

@@ -126,3 +126,11 @@ def test_predictions_match_the_cards() -> None:
     assert stone.huber_at_three() == 2.5
     assert stone.target_params_with_grad() == 0
     assert stone.twin_gap_after_sync() == 0.0
+
+
+def test_demo_calls_do_not_leak_into_each_other() -> None:
+    # every call starts from the same twins and a fresh optimizer, even after another optimizer
+    before = of(run("loss_step", steps=2), Series)[0].lines["loss"]
+    run("loss_step", optimizer="sgd", learning_rate="0.1", steps=2)
+    run("target_sync", train_steps=3)
+    assert of(run("loss_step", steps=2), Series)[0].lines["loss"] == before

@@ -60,7 +60,7 @@ def pong_lab() -> tuple[Any, Any, dict[str, Any]]:
 def _build_pong_lab() -> tuple[Any, Any, dict[str, Any]]:
     """(agent, buffer, snapshot): an untrained seed-preset agent (torch seed 0), a ReplayBuffer
     holding REAL_TRANSITIONS real Pong transitions from seeded random play, and a copy of the
-    agent's initial weights so every demo call can start from the same twins."""
+    agent's initial weights and optimizer state so every demo call starts from the same twins."""
     import copy
 
     import torch
@@ -85,25 +85,29 @@ def _build_pong_lab() -> tuple[Any, Any, dict[str, Any]]:
             buffer.store(Experience(state, action, reward, next_state, done))
             state = env.reset()[0] if done else next_state
         env.close()
-        snapshot = copy.deepcopy(agent.q_online.state_dict())
+        snapshot = {"weights": copy.deepcopy(agent.q_online.state_dict()),
+                    "optimizer": agent.optimizer,  # a demo may swap in another one
+                    "optimizer_state": copy.deepcopy(agent.optimizer.state_dict())}
     return agent, buffer, snapshot
 
 
 def fresh_agent(learning_rate: float | None = None, loss: str | None = None) -> Any:
-    """The shared agent with its initial weights back in both twins and a new optimizer.
+    """The shared agent with its initial weights back in both twins and a fresh optimizer.
 
-    Call inside `one_torch_thread()`. Rebuilding only the optimizer is far cheaper than
-    building two CNNs again, and every demo call then starts from the same point.
+    Call inside `one_torch_thread()`. Restoring the weights and the agent's own optimizer
+    (with its empty state) is far cheaper than building two CNNs again, and every demo call
+    then starts from the same point.
     """
-    from torch import optim
-
     from dqn.agent import build_loss
 
     agent, _, snapshot = pong_lab()
-    agent.q_online.load_state_dict(snapshot)
-    agent.q_target.load_state_dict(snapshot)
+    agent.q_online.load_state_dict(snapshot["weights"])
+    agent.q_target.load_state_dict(snapshot["weights"])
+    agent.optimizer = snapshot["optimizer"]
+    agent.optimizer.load_state_dict(snapshot["optimizer_state"])  # no running averages yet
     lr = agent.config.learning_rate if learning_rate is None else learning_rate
-    agent.optimizer = optim.RMSprop(agent.q_online.parameters(), lr=lr)
+    for group in agent.optimizer.param_groups:
+        group["lr"] = lr
     agent.config = seed_config()
     agent.loss_func = build_loss(loss or agent.config.loss)
     return agent

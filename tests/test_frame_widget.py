@@ -93,3 +93,16 @@ async def test_a_view_mounted_into_a_running_screen_draws_its_picture():
         await pilot.pause()
         assert late.render_line(0).text.count("▀") == 8
         assert late.image_cells == (8, 4)
+
+
+async def test_cached_lines_follow_a_one_column_resize():
+    pixels = np.full((20, 20, 3), 50, dtype=np.uint8)
+    app = FrameApp(pixels)
+    async with app.run_test(size=(41, 10)) as pilot:
+        view = app.query_one(FrameView)
+        await pilot.pause()
+        assert view.render_line(4).cell_length == 41
+        await pilot.resize_terminal(40, 10)  # same picture size, one column less around it
+        await pilot.pause()
+        assert view.image_cells == (20, 10)
+        assert all(view.render_line(y).cell_length == 40 for y in range(10))

@@ -33,11 +33,17 @@ def test_room_has_its_six_demos_in_order():
                      "experience_tuple", "fill_buffer"]
 
 
-def test_importing_the_room_stays_cheap():
-    code = ("import sys, palace.demos.plumb_line, palace.predictions.plumb_line; "
-            "print(sorted(m for m in ('torch', 'gymnasium', 'ale_py') if m in sys.modules))")
+def test_importing_is_cheap_and_a_pong_demo_prints_nothing():
+    # One fresh interpreter: importing loads no torch/gym; running a Pong demo writes nothing
+    # to the terminal (ALE's banner would scribble over the TUI).
+    code = ("import sys, palace.demos.plumb_line, palace.predictions.plumb_line\n"
+            "heavy = sorted(m for m in ('torch', 'gymnasium', 'ale_py') if m in sys.modules)\n"
+            "from palace.demos.base import get_demo\n"
+            "get_demo('palace.demos.plumb_line:experience_tuple').run()\n"
+            "sys.stderr.write(repr(heavy))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+    assert out.stderr == "[]"
+    assert out.stdout == ""
 
 
 # ---------------------------------------------------------------- epsilon_greedy_counts

@@ -146,3 +146,30 @@ async def test_a_second_run_overtakes_the_first(app):
         await pilot.pause(1.2)  # the first run's thread has ended by now
         assert panel.runs_finished == 1
         assert [m.source for m in panel.query(Markdown)] == ["slept 0.0 s"]
+
+
+async def test_pictures_in_a_row_sit_side_by_side_and_others_stack(app):
+    import numpy as np
+
+    from palace.demos.blocks import Image, Text
+    from palace.widgets.demo_panel import result_widgets
+
+    frame = np.zeros((4, 4), dtype=np.uint8)
+    widgets = result_widgets([Image(frame, "a"), Image(frame, "b"), Text("between"),
+                              Image(frame, "c")])
+    assert [type(w).__name__ for w in widgets] == ["Horizontal", "Markdown", "Vertical"]
+    async with app.run_test(size=(80, 24)) as pilot:
+        await app.screen.mount_all(widgets)
+        await pilot.pause()
+        left, right = widgets[0].query(FrameView)
+        assert left.region.y == right.region.y and left.region.right <= right.region.x
+
+
+async def test_a_picture_is_as_tall_as_its_width_allows(app):
+    async with app.run_test(size=(80, 24)) as pilot:
+        panel = await open_card(app, pilot, "drawing-table.first")
+        panel.run()
+        await finish(app, pilot)
+        view = panel.query_one(FrameView)
+        cols, rows = view.image_cells
+        assert view.size.height == rows == 20 and cols == 40  # 8×8 px grown to max_rows

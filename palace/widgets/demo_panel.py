@@ -44,17 +44,42 @@ def block_widgets(block: Any) -> list[Widget]:
 
         return [SeriesPlot(block)]
     if isinstance(block, blocks.Image):
-        height, width = block.pixels.shape[:2]
-        view = FrameView(block.pixels, classes="result-image")
-        view.styles.height = max(2, min((height + 1) // 2, 16))
-        widgets: list[Widget] = []
-        if block.title:
-            widgets.append(Static(f"[b]{block.title}[/b] ({width}×{height} px)", classes="result-title"))
-        widgets.append(view)
-        if block.caption:
-            widgets.append(Static(block.caption, classes="result-caption"))
-        return widgets
+        return [image_column(block)]
     return [Static(f"(a result of type {type(block).__name__} that this panel cannot draw)")]
+
+
+def image_column(block: blocks.Image) -> Vertical:
+    """A picture with its title above and its caption below, as tall as its width allows."""
+    height, width = block.pixels.shape[:2]
+    parts: list[Widget] = []
+    if block.title:
+        parts.append(Static(f"[b]{block.title}[/b] ({width}×{height} px)", classes="result-title"))
+    parts.append(FrameView(block.pixels, classes="result-image"))
+    if block.caption:
+        parts.append(Static(block.caption, classes="result-caption"))
+    return Vertical(*parts, classes="result-picture")
+
+
+def result_widgets(results: list[Any]) -> list[Widget]:
+    """Widgets for a demo's blocks; pictures that follow each other sit side by side."""
+    widgets: list[Widget] = []
+    pictures: list[blocks.Image] = []
+
+    def flush() -> None:
+        if len(pictures) == 1:
+            widgets.append(image_column(pictures[0]))
+        elif pictures:
+            widgets.append(Horizontal(*[image_column(p) for p in pictures], classes="result-pictures"))
+        pictures.clear()
+
+    for block in results:
+        if isinstance(block, blocks.Image):
+            pictures.append(block)
+            continue
+        flush()
+        widgets.extend(block_widgets(block))
+    flush()
+    return widgets
 
 
 class DemoPanel(Vertical):
@@ -73,7 +98,11 @@ class DemoPanel(Vertical):
     DemoPanel LoadingIndicator { height: 1; display: none; }
     DemoPanel.running LoadingIndicator { display: block; }
     DemoPanel #demo-results { height: auto; }
-    DemoPanel .result-caption { color: $text-muted; }
+    DemoPanel .result-caption { color: $text-muted; height: auto; }
+    DemoPanel .result-pictures { height: auto; }
+    DemoPanel .result-picture { height: auto; width: 1fr; padding-right: 1; }
+    DemoPanel .result-image { height: auto; width: 1fr; }
+    DemoPanel .result-title { height: auto; }
     """
 
     def __init__(self, ref: str, *, id: str | None = None) -> None:
@@ -192,7 +221,7 @@ class DemoPanel(Vertical):
         area = self.query_one("#demo-results", Vertical)
         await area.remove_children()
         try:
-            widgets = [w for block in results for w in block_widgets(block)]
+            widgets = result_widgets(results)
         except Exception as exc:
             self._fail(f"cannot draw the results: {one_line(exc)}", run_number)
             return

@@ -35,12 +35,14 @@ class FrameView(Widget):
         pixels: np.ndarray | None = None,
         *,
         pixel_aspect: float = 1.0,
+        max_rows: int = 20,
         name: str | None = None,
         id: str | None = None,
         classes: str | None = None,
     ) -> None:
         super().__init__(name=name, id=id, classes=classes)
         self.pixel_aspect = pixel_aspect
+        self.max_rows = max_rows  # the tallest it grows with `height: auto`
         self._pixels: np.ndarray | None = None
         self._pairs: np.ndarray | None = None  # packed colour pairs as last drawn
         self._rows: list[Strip] = []  # one strip per cell row of the picture
@@ -66,6 +68,14 @@ class FrameView(Widget):
         halfblock.as_rgb(pixels)
         self._pixels = pixels
         self._redraw(full=False)
+
+    def get_content_height(self, container: Size, viewport: Size, width: int) -> int:
+        """With `height: auto`: the rows the picture needs at this width, at most `max_rows`."""
+        if self._pixels is None:
+            return 1
+        height, px_width = self._pixels.shape[:2]
+        return max(1, halfblock.fit_cells(height, px_width, width, self.max_rows,
+                                          self.pixel_aspect)[1])
 
     def on_resize(self) -> None:
         self._redraw(full=True)

@@ -293,7 +293,7 @@ def mse_vs_huber(max_error: Annotated[float, Range(0.5, 20.0)] = 4.0,
 
 
 @demo("When the target twin changes")
-def target_sync(train_steps: Annotated[int, Range(2, 30)] = 7,
+def target_sync(train_steps: Annotated[int, Range(2, 30)] = 6,
                 sync_every: Annotated[int, Range(1, 30)] = 3,
                 episode_steps: Annotated[int, Range(10, 5000)] = 156) -> list[Block]:
     """Real gradient steps: the gap between the twins grows, and drops to zero at each sync."""

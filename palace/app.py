@@ -12,12 +12,15 @@ import importlib
 import os
 import sys
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from textual.app import App
 from textual.binding import Binding
 
 from palace.screens.palette import PalaceCommands
+
+if TYPE_CHECKING:
+    from palace.content import Palace, Room
 
 # The screens other parts of the palace build; imported only when the learner asks for them.
 REVIEW_SCREEN = "palace.screens.review:ReviewScreen"
@@ -37,7 +40,7 @@ class PalaceApp(App):
         Binding("ctrl+p", "command_palette", "Commands", show=False),
     ]
 
-    def __init__(self, palace: Any | None = None) -> None:
+    def __init__(self, palace: Palace | None = None) -> None:
         """`palace` is a loaded palace (tests pass a small one); None loads `content/`."""
         super().__init__()
         if palace is None:
@@ -49,16 +52,16 @@ class PalaceApp(App):
     # -- finding things on the route -------------------------------------------------------
 
     @property
-    def rooms(self) -> list[Any]:
+    def rooms(self) -> list[Room]:
         return list(self.palace.rooms)
 
-    def room(self, room_id: str) -> Any:
+    def room(self, room_id: str) -> Room:
         for room in self.palace.rooms:
             if room.id == room_id:
                 return room
         raise KeyError(room_id)
 
-    def find_card(self, card_id: str) -> tuple[Any, int]:
+    def find_card(self, card_id: str) -> tuple[Room, int]:
         """(room, index of the card in its room) for a card id."""
         for room in self.palace.rooms:
             for index, card in enumerate(room.cards):

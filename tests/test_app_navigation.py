@@ -216,3 +216,19 @@ async def test_a_card_with_a_leech_prompt_invites_a_new_story(app):
         app.open_card("plumb-line.second")
         await settle(app, pilot)
         assert not app.screen.query("#leech-nudge")
+
+
+async def test_the_map_recounts_progress_when_the_learner_comes_back(app):
+    from palace.review import scheduler, store
+
+    async with app.run_test(size=(80, 24)) as pilot:
+        await settle(app, pilot)
+        await pilot.press("1")
+        conn = store.connect()  # a review happens meanwhile (as the review screen would do it)
+        scheduler.rate(conn, scheduler.make_scheduler(conn), "drawing-table.first.recall", 3)
+        conn.close()
+        await pilot.press("escape")
+        await settle(app, pilot)
+        first = min(app.screen.query(RoomBox), key=lambda b: b.room.number)
+        assert str(first.query_one(".progress").render()).startswith("due ")
+        assert "new 1" in str(first.query_one(".progress").render())

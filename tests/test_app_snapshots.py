@@ -26,7 +26,18 @@ async def _settle(pilot) -> None:
 
 
 def test_map_snapshot(app, snap_compare):
-    assert snap_compare(app, terminal_size=(80, 24), run_before=_settle)
+    async def progress_shown(pilot) -> None:
+        # the review progress arrives from a worker started after the first paint
+        from palace.screens.map import RoomBox
+
+        for _ in range(200):
+            await _settle(pilot)
+            boxes = pilot.app.screen.query(RoomBox)
+            if boxes and all("due 0" in str(b.query_one(".progress").render()) for b in boxes):
+                return
+        raise AssertionError("the map never showed its review progress")
+
+    assert snap_compare(app, terminal_size=(80, 24), run_before=progress_shown)
 
 
 def test_room_snapshot(app, snap_compare):

@@ -112,12 +112,11 @@ class MapScreen(Screen):
         boxes = list(self.query(RoomBox))
         if boxes:
             min(boxes, key=lambda box: box.room.number).focus()
-        # After the first paint: the review store (fsrs, SQLite) is not needed to show the map.
-        self.call_after_refresh(self.load_progress)
 
     def on_screen_resume(self) -> None:
-        # Back from a review: the due counts have changed.
-        self.load_progress()
+        # Shown first, or back from a review (the due counts have changed). After the paint:
+        # the review store (fsrs, SQLite) is not needed to draw the map.
+        self.call_after_refresh(self.load_progress)
 
     @work(thread=True, exclusive=True, group="progress")
     def load_progress(self) -> None:

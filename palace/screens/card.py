@@ -28,6 +28,8 @@ PROMPT_KIND_NAMES = {
 class CardScreen(Screen):
     """One object of a room, over the real code it stands for."""
 
+    CSS_PATH = "card.tcss"
+
     BINDINGS = [
         Binding("n", "walk(1)", "Next object"),
         Binding("b", "walk(-1)", "Previous object"),

@@ -37,6 +37,8 @@ def screen_keys(screen: Screen) -> list[tuple[str, str, str]]:
 class HelpScreen(ModalScreen[str | None]):
     """The keys of one screen; Escape or ? closes, Enter runs the highlighted key."""
 
+    CSS_PATH = "help.tcss"
+
     BINDINGS = [
         Binding("escape", "close", "Close help"),
         Binding("question_mark", "close", "Close help", key_display="?"),

@@ -59,6 +59,8 @@ class RoomBox(Vertical, can_focus=True):
 class MapScreen(Screen):
     """The five rooms in route order."""
 
+    CSS_PATH = "map.tcss"
+
     BINDINGS = [
         Binding("1", "open_number(1)", "Room 1", show=False),
         Binding("2", "open_number(2)", "Room 2", show=False),

@@ -15,6 +15,8 @@ from textual.widgets.option_list import Option
 class RoomScreen(Screen):
     """One room of the palace; Enter opens the highlighted object's card."""
 
+    CSS_PATH = "room.tcss"
+
     BINDINGS = [
         Binding("enter", "open_card", "Open object", show=False),
         # priority: the object list would otherwise take ←/→ for horizontal scrolling

@@ -27,10 +27,10 @@ def table(blocks, index: int = 0) -> Table:
     return [b for b in blocks if isinstance(b, Table)][index]
 
 
-def test_room_has_its_six_demos_in_order():
+def test_room_has_its_seven_demos_in_order():
     names = [d.name for d in room_demos("plumb-line")]
     assert names == ["epsilon_greedy_counts", "buffer_memory", "sampling_speed", "binary_buffer",
-                     "experience_tuple", "fill_buffer"]
+                     "experience_tuple", "fill_buffer", "correlation"]
 
 
 def test_importing_is_cheap_and_a_pong_demo_prints_nothing():
@@ -201,6 +201,28 @@ def test_fill_buffer_zero_percent_and_bounds():
     assert "stored **0 transitions**" in text_of(blocks)
     with pytest.raises(DemoParamError, match="percent"):
         run("fill_buffer", percent=120)
+
+
+# ---------------------------------------------------------------- correlation
+
+
+def test_correlation_consecutive_batches_are_alike_random_ones_are_not():
+    blocks = run("correlation")
+    rows = table(blocks).rows
+    consecutive, random_batch = float(rows[0][1]), float(rows[1][1])
+    assert consecutive > random_batch + 0.1  # real Pong: neighbours look alike
+    assert abs(random_batch) < 0.1
+    assert rows[0][2] == "32" and int(rows[1][2]) > 100  # the random batch spans the memory
+    series = next(b for b in blocks if isinstance(b, Series))
+    by_lag = series.lines["s_t vs s_t+lag"]
+    assert len(by_lag) == 30 and by_lag[0] > by_lag[-1] + 0.1
+
+
+def test_correlation_small_batch_and_bounds():
+    blocks = run("correlation", batch_size=4, seed=9)
+    assert table(blocks).columns[0] == "batch of 4"
+    with pytest.raises(DemoParamError, match="batch_size"):
+        run("correlation", batch_size=1)
 
 
 # ---------------------------------------------------------------- predictions

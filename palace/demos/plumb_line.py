@@ -498,3 +498,63 @@ def fill_buffer(percent: Annotated[float, Range(0.0, 100.0)] = 20.0,
              f"{buffer.cnt_rewards}), {int((rewards < 0).sum())} points lost, the rest 0. Random "
              "play rarely scores, which is why the first batches are mostly zeros."),
     ]
+
+
+STREAM_STEPS = 200  # random-play Pong transitions behind the correlation demo (built once)
+
+
+@functools.cache
+def _pong_stream() -> tuple[Any, list[float]]:
+    """One stretch of random Pong play (built once): unit state rows and correlation by lag 1..30."""
+    from dqn.actions import map_env2model
+    from dqn.replay import ReplayBuffer
+
+    agent = shared_agent()
+    with one_torch_thread():
+        buffer = ReplayBuffer(STREAM_STEPS, (4, 84, 84), 1, map_env2model=map_env2model, seed=0)
+        agent.fill(_pong_env(), buffer, percent=100)
+        rows = _unit_rows(buffer.states[: len(buffer)].reshape(len(buffer), -1).float())
+        by_lag = [float((rows[:-lag] * rows[lag:]).sum(dim=1).mean()) for lag in range(1, 31)]
+        return rows, by_lag
+
+
+def _unit_rows(states: Any) -> Any:
+    # Centre every pixel on its mean over the stream, then scale each state to length 1: the dot
+    # product of two rows is then their correlation (1 = same picture, 0 = unrelated).
+    centred = states - states.mean(dim=0)
+    return centred / centred.norm(dim=1, keepdim=True).clamp_min(1e-6)
+
+
+def _mean_pairwise(rows: Any) -> float:
+    n = rows.shape[0]
+    gram = rows @ rows.T
+    return float((gram.sum() - gram.diagonal().sum()) / (n * (n - 1)))
+
+
+@demo("Why Kaa samples at random: consecutive states are alike")
+def correlation(batch_size: Annotated[int, Range(2, 64)] = 32,
+                seed: Annotated[int, Range(0, 1000)] = 0) -> list[Block]:
+    """Compare a batch of consecutive Pong states with a batch drawn at random, as the buffer does."""
+    with one_torch_thread():
+        rows, by_lag = _pong_stream()
+        n = rows.shape[0]
+        rng = np.random.default_rng(seed)
+        start = int(rng.integers(0, n - batch_size + 1))
+        consecutive = _mean_pairwise(rows[start:start + batch_size])
+        picks = np.sort(rng.choice(n, size=batch_size, replace=False))
+        random_batch = _mean_pairwise(rows[picks])
+        lags = list(range(1, len(by_lag) + 1))
+    return [
+        Text(f"{n} transitions of real Pong, random play (the article's pipeline). Each state is "
+             "compared with the others by correlation: 1 means the same picture, 0 unrelated."),
+        Table(["batch of " + str(batch_size), "mean correlation between its states", "steps it spans"], [
+            ["consecutive (learning in order)", f"{consecutive:+.3f}", f"{batch_size}"],
+            ["random, no replacement (U(D))", f"{random_batch:+.3f}", f"{int(picks[-1] - picks[0]) + 1}"],
+        ], title="Two batches from the same memory"),
+        Series([float(lag) for lag in lags], {"s_t vs s_t+lag": by_lag, "random pair": [random_batch] * len(lags)},
+               title="Correlation of a state with the one lag steps later", x_label="lag (agent steps)",
+               y_label="correlation"),
+        Text("Neighbouring states are alike and the likeness fades within a few dozen steps. A "
+             "batch of consecutive transitions tells the network almost the same thing "
+             f"{batch_size} times; a random batch from the buffer spreads over the whole memory."),
+    ]

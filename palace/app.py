@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from textual.app import App
 from textual.binding import Binding
+from textual.screen import Screen
 
 from palace.screens.palette import PalaceCommands
 
@@ -33,7 +34,9 @@ class PalaceApp(App):
 
     TITLE = "DQN Palace"
     SUB_TITLE = "Deep Q-Networks as a memory palace"
-    CSS_PATH = "app.tcss"
+    # The map is the base screen (get_default_screen), and Textual loads a screen's own CSS_PATH
+    # only when the screen is pushed, so the map's styles are loaded by the app.
+    CSS_PATH = ["app.tcss", "screens/map.tcss"]
     COMMANDS = App.COMMANDS | {PalaceCommands}
     BINDINGS = [
         Binding("question_mark", "help", "Help", key_display="?"),
@@ -71,10 +74,11 @@ class PalaceApp(App):
 
     # -- navigation ------------------------------------------------------------------------
 
-    def on_mount(self) -> None:
+    def get_default_screen(self) -> Screen:
+        # The map is the app's base screen: no empty default screen is drawn first.
         from palace.screens.map import MapScreen
 
-        self.push_screen(MapScreen())
+        return MapScreen()
 
     def open_room(self, room_id: str) -> None:
         from palace.screens.room import RoomScreen

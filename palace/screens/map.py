@@ -59,7 +59,7 @@ class RoomBox(Vertical, can_focus=True):
 class MapScreen(Screen):
     """The five rooms in route order."""
 
-    CSS_PATH = "map.tcss"
+    # Its styles, screens/map.tcss, are loaded by PalaceApp (the map is the base screen).
 
     BINDINGS = [
         Binding("1", "open_number(1)", "Room 1", show=False),

@@ -14,6 +14,7 @@ from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
+from textual.css.query import NoMatches
 from textual.screen import Screen
 from textual.widgets import Footer, Static
 from textual.worker import get_current_worker
@@ -108,6 +109,8 @@ class PlayScreen(Screen):
                 next_time = time.monotonic()
                 continue
             tick = self.session.tick()
+            if worker.is_cancelled:
+                break
             self.app.call_from_thread(self._show, tick)
             next_time += period
             delay = next_time - time.monotonic()
@@ -126,8 +129,13 @@ class PlayScreen(Screen):
 
     # ---- drawing (UI thread) ----
     def _show(self, tick: Any) -> None:
+        if not self.is_attached:  # a frame that arrives while the screen is being closed
+            return
         start = time.perf_counter()
-        self._draw(tick)
+        try:
+            self._draw(tick)
+        except NoMatches:  # the widgets went away between the check and the draw
+            return
         for stage, seconds in tick.timings.items():
             self.stage_seconds[stage] += seconds
         self.stage_seconds["drawing"] += time.perf_counter() - start

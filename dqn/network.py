@@ -7,9 +7,13 @@ negative or larger than 1, so squashing them (sigmoid, softmax) would be wrong.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import torch
 from torch import Tensor, nn
+
+if TYPE_CHECKING:
+    from dqn.config import Config
 
 
 class Network(nn.Module):
@@ -58,7 +62,7 @@ class MLPNetwork(nn.Module):
         return self.layers(x)
 
 
-def build_network(config, obs_shape: Sequence[int], n_actions: int) -> nn.Module:
+def build_network(config: Config, obs_shape: Sequence[int], n_actions: int) -> nn.Module:
     """The Q-network a Config asks for, sized for `obs_shape` and `n_actions`."""
     obs_shape = tuple(int(d) for d in obs_shape)
     if config.network == "cnn":

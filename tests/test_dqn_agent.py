@@ -3,6 +3,7 @@
 import io
 
 import gymnasium as gym
+import numpy as np
 import pytest
 import torch
 
@@ -195,14 +196,18 @@ def test_state_dict_round_trip_is_weights_only_safe():
     assert twin.optimizer.state_dict()["state"].keys() == agent.optimizer.state_dict()["state"].keys()
 
 
-def test_nature_pipeline_states_are_numpy_and_train():
-    config = get_preset("nature").with_overrides({"buffer_size": "40", "batch_size": "4", "learning_starts": "8"})
+@pytest.mark.parametrize("replay", ["uniform", "frames"])
+def test_nature_pipeline_states_are_numpy_and_train(replay):
+    config = get_preset("nature").with_overrides({"buffer_size": "40", "batch_size": "4",
+                                                  "learning_starts": "8", "replay": replay})
     env = make_env(config)
     agent = AgentDQN.from_env(config, env, device="cpu")
     assert agent.n_actions == 6 and isinstance(agent.optimizer, torch.optim.Adam)
+    state, _ = env.reset(seed=0)
+    assert isinstance(state, np.ndarray) and state.shape == (4, 84, 84) and state.dtype == np.uint8
     buffer = build_replay_buffer(config, env.observation_space.shape, "cpu")
     events = [e for e in agent.train(env, buffer, steps=16) if isinstance(e, StepEvent)]
-    assert buffer.states.dtype == torch.uint8 and buffer.states.shape[1:] == (4, 84, 84)
+    assert len(buffer) == 16
     # Every 4th step once past learning_starts: steps 12 and 16; 4 emulator frames per step.
     assert [e.step for e in events if e.loss is not None] == [12, 16]
     assert events[-1].frames - events[0].frames == 15 * 4

@@ -218,9 +218,10 @@ SEED = Config()
 # The paper's pipeline at laptop scale. Departures from Mnih et al. 2015 (also on the cards):
 # target sync every 1,000 steps (paper 10,000), Adam 1e-4 (paper RMSprop 2.5e-4; SB3/CleanRL
 # practice), ε reaches its floor after 100k agent steps (paper 1M frames), buffer 100k
-# transitions (paper 1M, which needs the frame-level buffer).
+# transitions (paper 1M). The frame-level buffer stores each 84×84 frame once (~7.1 KB a
+# transition instead of 56.4 KB), so these 100k take ~0.7 GB and the paper's 1M would fit in ~7 GB.
 NATURE = Config(
-    preset="nature", pipeline="atari", reduce_actions=False, replay="uniform",
+    preset="nature", pipeline="atari", reduce_actions=False, replay="frames",
     buffer_size=100_000, batch_size=32, fill_percent=0.0, learning_starts=2_000,
     train_frequency=4, gamma=0.99, optimizer="adam", learning_rate=1e-4, loss="huber",
     max_grad_norm=10.0, target_update_interval=1_000, target_update_unit="steps",

@@ -70,6 +70,8 @@ Event = StepEvent | EpisodeEvent | FillEvent | SaveEvent
 
 def buffer_bytes(replay_buffer: Any) -> int:
     """Bytes the buffer's tensors take (both halves of a BinaryReplayBuffer)."""
+    if hasattr(replay_buffer, "nbytes"):  # FrameReplayBuffer counts its own frames and flags
+        return int(replay_buffer.nbytes)
     parts = [replay_buffer]
     if hasattr(replay_buffer, "win_replay_buffer"):
         parts = [replay_buffer.win_replay_buffer, replay_buffer.other_replay_buffer]
@@ -208,13 +210,14 @@ class _StopFill(Exception):
 
 
 def _build(config: Config, run_dir: Path, device: str | torch.device | None) -> TrainingSession:
-    if config.network == "mlp":
-        # A small MLP gains nothing from intra-op threads, and on a busy 2-core CPU the
-        # threads' spinning made CartPole training ~20× slower (measured: 108 s vs 5.6 s).
-        torch.set_num_threads(1)
     set_config_seed(config.seed)
     env = make_env(config)
     agent = AgentDQN.from_env(config, env, device)
+    if agent.device.type == "cpu" and "OMP_NUM_THREADS" not in os.environ:
+        # One intra-op thread: on a busy 2-core CPU, torch's worker threads spin and made
+        # training far slower (measured under load: CartPole 108 s vs 5.6 s for 3,000 steps;
+        # Nature-CNN batch-32 updates 48 s vs 7 s). OMP_NUM_THREADS overrides this choice.
+        torch.set_num_threads(1)
     try:
         replay_buffer = build_replay_buffer(config, agent.obs_shape, agent.device,
                                             agent.map_env2model)

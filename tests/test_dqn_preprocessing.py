@@ -121,3 +121,30 @@ def test_step_rewards_sum_to_raw_rewards_up_to_an_episode_end():
     assert any(r != 0 for r in raw.rewards)
     assert total == sum(raw.rewards)  # every point counted once, padding or not
     env.close()
+
+
+def test_point_scored_in_a_padded_step_counts_once():
+    # Find the emulator frame where the first point is scored when nobody moves (ALE Pong is
+    # deterministic for a given seed), then end the episode on exactly that frame, arranged so
+    # that it is the first frame of a step: the step then holds 1 real block and 3 padded ones.
+    probe = make_pong()
+    probe.reset(seed=0)
+    point_frame, point = 0, 0.0
+    while point == 0.0:
+        _, point, *_ = probe.step(0)
+        point_frame += 1
+    probe.close()
+    env = PreprocessingWrapper(make_pong(max_episode_steps=point_frame))
+    env.reset(seed=0)
+    for _ in range((point_frame - 1) % 20):  # shift the step grid by raw frames
+        env.env.step(0)
+    rewards = []
+    while True:
+        state, reward, terminated, truncated, info = env.step(0)
+        rewards.append(reward)
+        if terminated or truncated:
+            break
+    assert info["episode_frame_number"] == point_frame
+    assert rewards[-1] == point and sum(rewards) == point  # the article's code gave 4 × point
+    assert all(torch.equal(state[i], state[0]) for i in (1, 2, 3))
+    env.close()

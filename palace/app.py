@@ -101,6 +101,10 @@ class PalaceApp(App):
     def open_play(self) -> None:
         self._open_other(PLAY_SCREEN, "Pong")
 
+    def open_watch(self) -> None:
+        """The agent plays Pong (random or untrained unless `palace watch CHECKPOINT`)."""
+        self._open_other(PLAY_SCREEN, "Watch", mode="watch")
+
     def _open_other(self, ref: str, label: str, **kwargs: Any) -> None:
         module_name, _, class_name = ref.partition(":")
         try:

@@ -30,7 +30,7 @@ async def test_help_lists_every_key_of_the_screen_and_its_rows_press_them(app):
         assert isinstance(app.screen, HelpScreen)
         keys = [key for _, _, key in app.screen.keys]
         for key in ["1", "2", "3", "4", "5", "enter", "left", "right", "up", "down", "r", "p",
-                    "s", "question_mark", "q"]:
+                    "w", "s", "question_mark", "q"]:
             assert key in keys
         # choose "Room 3" in the help table: help closes and the key is pressed on the map
         table = app.screen.query_one("#help-keys")
@@ -67,7 +67,8 @@ async def test_command_palette_offers_rooms_review_play_stats(app):
         await pilot.pause()
         provider = PalaceCommands(app.screen)
         shown = [hit.text async for hit in provider.discover()]
-        assert shown[:3] == ["Review: what is due", "Play Pong", "Stats"]
+        assert shown[:4] == ["Review: what is due", "Play Pong", "Watch the agent play Pong",
+                             "Stats"]
         assert "Room 4: Stone" in shown
         found = [hit.text async for hit in provider.search("idea 2b")]
         assert found[0] == "Mirror 2 — Idea 2b"

@@ -132,10 +132,10 @@ async def test_missing_screens_give_a_notice_not_a_crash(app, monkeypatch):
     monkeypatch.setattr(app_module, "STATS_SCREEN", "palace.screens.not_built:StatsScreen")
     monkeypatch.setattr(app_module, "PLAY_SCREEN", "palace.screens.not_built:PlayScreen")
     async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("r", "p", "s")
+        await pilot.press("r", "p", "w", "s")
         assert isinstance(app.screen, MapScreen)
         notices = [n.message for n in app._notifications]
-        assert sum("not built yet" in m for m in notices) == 3
+        assert sum("not built yet" in m for m in notices) == 4
 
 
 async def test_review_key_opens_the_review_screen_with_the_right_scope(app, monkeypatch):

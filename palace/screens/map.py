@@ -67,13 +67,14 @@ class MapScreen(Screen):
         Binding("3", "open_number(3)", "Room 3", show=False),
         Binding("4", "open_number(4)", "Room 4", show=False),
         Binding("5", "open_number(5)", "Room 5", show=False),
-        Binding("enter", "open_focused", "Open room"),
+        Binding("enter", "open_focused", "Open"),
         Binding("left", "walk('left')", "Walk left", show=False),
         Binding("right", "walk('right')", "Walk right", show=False),
         Binding("up", "walk('up')", "Walk up", show=False),
         Binding("down", "walk('down')", "Walk down", show=False),
         Binding("r", "review", "Review"),
         Binding("p", "play", "Play Pong"),
+        Binding("w", "watch", "Watch"),
         Binding("s", "stats", "Stats"),
         Binding("question_mark", "app.help", "Help", key_display="?"),
         Binding("q", "app.quit", "Quit"),
@@ -169,6 +170,9 @@ class MapScreen(Screen):
 
     def action_play(self) -> None:
         self.app.open_play()
+
+    def action_watch(self) -> None:
+        self.app.open_watch()
 
     def action_stats(self) -> None:
         self.app.open_stats()

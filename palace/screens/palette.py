@@ -17,6 +17,7 @@ class PalaceCommands(Provider):
         commands: list[tuple[str, Callable[[], None], str, bool]] = [
             ("Review: what is due", app.open_review, "Spaced-repetition review of all rooms", True),
             ("Play Pong", app.open_play, "Play real ALE Pong with w / s", True),
+            ("Watch the agent play Pong", app.open_watch, "An agent plays; see its Q-values", True),
             ("Stats", app.open_stats, "Due forecast, retention, mastery per room", True),
         ]
         for room in app.rooms:

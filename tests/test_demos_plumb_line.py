@@ -27,10 +27,10 @@ def table(blocks, index: int = 0) -> Table:
     return [b for b in blocks if isinstance(b, Table)][index]
 
 
-def test_room_has_its_seven_demos_in_order():
+def test_room_has_its_nine_demos_in_order():
     names = [d.name for d in room_demos("plumb-line")]
     assert names == ["epsilon_greedy_counts", "buffer_memory", "sampling_speed", "binary_buffer",
-                     "experience_tuple", "fill_buffer", "correlation"]
+                     "experience_tuple", "fill_buffer", "correlation", "frame_buffer", "your_buffer"]
 
 
 def test_importing_is_cheap_and_a_pong_demo_prints_nothing():
@@ -243,3 +243,34 @@ def test_correlation_small_batch_and_bounds():
 ])
 def test_predictions(name, expected):
     assert getattr(predictions, name)() == expected
+
+
+def test_frame_buffer_demo_measures_both_buffers_and_rebuilds_the_real_state():
+    blocks = get_demo("palace.demos.plumb_line:frame_buffer").run(steps=20)
+    table = next(b for b in blocks if isinstance(b, Table))
+    assert table.rows[0][1] == "56,454" and table.rows[1][1] == "7,064"
+    image = next(b for b in blocks if isinstance(b, Image))
+    assert image.pixels.shape == (84, 336)
+    assert image.caption.endswith("True")
+
+
+def test_your_buffer_shows_the_learners_own_transitions(palace_home):
+    import torch
+
+    from dqn.actions import map_env2model
+    from dqn.replay import Experience, ReplayBuffer
+    from palace.pong import BUFFER_FILE
+
+    demo_ = get_demo("palace.demos.plumb_line:your_buffer")
+    assert "not played yet" in demo_.run()[0].markdown
+    buffer = ReplayBuffer(50, (4, 84, 84), 4, map_env2model=map_env2model, seed=0)
+    state = torch.zeros((4, 84, 84), dtype=torch.uint8)
+    for i in range(12):
+        buffer.store(Experience(state, 2, 1.0 if i == 3 else 0.0, state, False))
+    buffer.save(palace_home / BUFFER_FILE)
+    blocks = demo_.run(batch_size=4)
+    assert "**12** of your transitions" in blocks[0].markdown and "scored 1 points" in blocks[0].markdown
+    table = next(b for b in blocks if isinstance(b, Table))
+    assert len(table.rows) == 4 and {row[1] for row in table.rows} == {"UP"}
+    with pytest.raises(DemoParamError, match="holds only 12"):
+        demo_.run(batch_size=20)

@@ -558,3 +558,104 @@ def correlation(batch_size: Annotated[int, Range(2, 64)] = 32,
              "batch of consecutive transitions tells the network almost the same thing "
              f"{batch_size} times; a random batch from the buffer spreads over the whole memory."),
     ]
+
+
+# ---------------------------------------------------------------- the frame-level buffer (issue 7)
+
+
+@functools.cache
+def _nature_stream(steps: int) -> list[Any]:
+    """`steps` transitions of random play through the nature preset's pipeline (built once)."""
+    import ale_py
+
+    from dqn.config import get_preset
+    from dqn.envs import make_env
+    from dqn.replay import Experience
+
+    ale_py.ALEInterface.setLoggerMode(ale_py.LoggerMode.Error)
+    env = make_env(get_preset("nature").with_overrides({"device": "cpu"}))
+    rng = np.random.default_rng(0)
+    state, _ = env.reset(seed=0)
+    stream = []
+    for _ in range(steps):
+        action = int(rng.integers(env.action_space.n))
+        next_state, reward, terminated, truncated, _ = env.step(action)
+        stream.append(Experience(state, action, float(reward), next_state, bool(terminated)))
+        state = next_state if not (terminated or truncated) else env.reset()[0]
+    env.close()
+    return stream
+
+
+@demo("The frame-level buffer: every frame stored once")
+def frame_buffer(buffer_size: Annotated[int, Range(1_000, 10_000_000)] = 1_000_000,
+                 steps: Annotated[int, Range(8, 120)] = 60) -> list[Block]:
+    """Store real nature-pipeline Pong play in both buffers; compare bytes, rebuild one state."""
+    import torch
+
+    from dqn.replay import ReplayBuffer
+    from dqn.replay_frames import FrameReplayBuffer
+
+    with one_torch_thread():
+        stream = _nature_stream(steps)
+        frames = FrameReplayBuffer(steps + 8, (84, 84), 4, batch_size=1, seed=0)
+        full = ReplayBuffer(steps, (4, 84, 84), 1, seed=0)
+        for experience in stream:
+            frames.store(experience)
+            full.store(experience)
+        slot = max(s for s in range(frames.size) if frames._valid[s])
+        rebuilt = frames.transition(slot)
+        same = torch.equal(rebuilt.state, torch.as_tensor(stream[-1].state)) and \
+            torch.equal(rebuilt.next_state, torch.as_tensor(stream[-1].next_state))
+    per_full = sum(t.nbytes for t in (full.states, full.actions, full.rewards,
+                                      full.next_states, full.done)) / full.size
+    per_frame = frames.bytes_per_transition
+    picture = np.concatenate(list(rebuilt.state.numpy()), axis=1)
+    return [
+        Text(f"{steps} real transitions of Pong through the nature pipeline, stored twice. "
+             f"The full-stack ReplayBuffer keeps state and next state: 2 × 4 frames. "
+             f"The FrameReplayBuffer keeps the newest frame of each state and rebuilds the stacks "
+             f"when it samples."),
+        Table(["buffer", "bytes per transition", f"{buffer_size:,} transitions"], [
+            ["ReplayBuffer (s and s′ as stacks)", f"{per_full:,.0f}", _size(per_full * buffer_size)],
+            ["FrameReplayBuffer (one frame)", f"{per_frame:,.0f}", _size(per_frame * buffer_size)],
+            ["saving", f"{per_full / per_frame:.1f}×", ""],
+        ], title="Measured on the real tensors"),
+        Image(picture, title="The last state, rebuilt from single frames (oldest → newest)",
+              caption=f"identical to the state the env returned: {same}"),
+    ]
+
+
+@demo("Your own Pong games as experience")
+def your_buffer(batch_size: Annotated[int, Range(1, 32)] = 8,
+                seed: Annotated[int, Range(0, 10_000)] = 0) -> list[Block]:
+    """The transitions of your games (palace play), stored in a ReplayBuffer: size, rewards, a batch."""
+    from dqn.actions import MODEL_ACTION_NAMES, map_env2model
+    from dqn.replay import ReplayBuffer, ReplayFileError
+    from palace.paths import data_dir
+    from palace.pong import BUFFER_FILE
+
+    path = data_dir() / BUFFER_FILE
+    if not path.exists():
+        return [Text("You have not played yet: press **p** on the map (or run `palace play`), "
+                     "play a rally with w/s, and leave with q. Your transitions land here.")]
+    try:
+        buffer = ReplayBuffer.from_file(path, map_env2model=map_env2model)
+    except ReplayFileError as exc:
+        raise DemoParamError(f"your buffer cannot be read: {exc}") from None
+    if len(buffer) < batch_size:
+        raise DemoParamError(f"batch_size = {batch_size}: your buffer holds only {len(buffer)} transitions")
+    buffer.rng = np.random.default_rng(seed)
+    with one_torch_thread():
+        states, actions, rewards, _, done = buffer.sample_batch(batch_size)
+    points = int((buffer.rewards[: len(buffer)] > 0).sum())
+    lost = int((buffer.rewards[: len(buffer)] < 0).sum())
+    rows = [[i, MODEL_ACTION_NAMES[int(a)], f"{float(r):+g}", bool(d)]
+            for i, (a, r, d) in enumerate(zip(actions, rewards, done, strict=True))]
+    newest = (states[0, -1] * 255).round().byte().numpy()
+    return [
+        Text(f"**{len(buffer):,}** of your transitions (capacity {buffer.size:,}): you scored "
+             f"{points} points and lost {lost}. Each transition spans one kept frame of the "
+             f"article's pipeline (5 emulator frames)."),
+        Table(["#", "action (model)", "reward", "done"], rows, title=f"A sampled batch of {batch_size}"),
+        Image(newest, title="The newest frame of the first sampled state"),
+    ]

@@ -138,3 +138,10 @@ def fill_twenty_percent() -> int:
     from palace.demos.plumb_line import fill_count
 
     return fill_count(size=200, percent=20)
+
+
+def frame_buffer_bytes_per_transition() -> int:
+    """Bytes of tensor memory per transition in a FrameReplayBuffer of 1,000 Pong frames."""
+    from dqn.replay_frames import FrameReplayBuffer
+
+    return round(FrameReplayBuffer(1000, (84, 84), 4, batch_size=32, seed=0).bytes_per_transition)

@@ -46,7 +46,7 @@ async def test_help_lists_every_key_of_the_screen_and_its_rows_press_them(app):
         await pilot.press("enter", "question_mark")
         card_help = app.screen.keys
         assert {key for _, _, key in card_help} >= {"n", "b", "d", "r", "escape"}
-        assert ("d", "Run experiment", "d") in card_help
+        assert ("d", "Run the experiment with the values typed", "d") in card_help
 
 
 async def test_command_palette_finds_a_card_by_its_object(app):

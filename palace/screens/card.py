@@ -31,11 +31,12 @@ class CardScreen(Screen):
     CSS_PATH = "card.tcss"
 
     BINDINGS = [
-        Binding("n", "walk(1)", "Next object"),
-        Binding("b", "walk(-1)", "Previous object"),
-        Binding("d", "run_demo", "Run experiment"),
-        Binding("r", "quiz", "Quiz me on this card"),
-        Binding("escape", "back", "Back to the room"),
+        # Short descriptions fit the footer at 80 columns; the help screen shows the tooltips.
+        Binding("n", "walk(1)", "Next", tooltip="Next object (into the next room at its end)"),
+        Binding("b", "walk(-1)", "Previous", tooltip="Previous object"),
+        Binding("d", "run_demo", "Run experiment", tooltip="Run the experiment with the values typed"),
+        Binding("r", "quiz", "Quiz me", tooltip="Quiz me on this card's prompts"),
+        Binding("escape", "back", "Back", tooltip="Back to the room"),
         Binding("question_mark", "app.help", "Help", key_display="?"),
     ]
 

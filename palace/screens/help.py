@@ -30,7 +30,7 @@ def screen_keys(screen: Screen) -> list[tuple[str, str, str]]:
                 continue
             seen.add(key)
             shown = binding.key_display or screen.app.get_key_display(Binding(key, binding.action))
-            keys.append((shown, binding.description or binding.action, key))
+            keys.append((shown, binding.tooltip or binding.description or binding.action, key))
     return keys
 
 

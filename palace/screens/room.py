@@ -22,8 +22,8 @@ class RoomScreen(Screen):
         # priority: the object list would otherwise take ←/→ for horizontal scrolling
         Binding("left", "walk(-1)", "Previous room", key_display="←", priority=True),
         Binding("right", "walk(1)", "Next room", key_display="→", priority=True),
-        Binding("r", "quiz", "Quiz me on this room"),
-        Binding("escape", "back", "Back to the map"),
+        Binding("r", "quiz", "Quiz me", tooltip="Quiz me on this room's prompts"),
+        Binding("escape", "back", "Back", tooltip="Back to the map"),
         Binding("question_mark", "app.help", "Help", key_display="?"),
     ]
 

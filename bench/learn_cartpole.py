@@ -15,6 +15,8 @@ DQN reports 488.69 ± 16.11 after 500,000 steps.
 from __future__ import annotations
 
 import argparse
+import os
+import platform
 import sys
 import tempfile
 import time
@@ -23,7 +25,7 @@ import time
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max-steps", type=int, default=100_000)
-    parser.add_argument("--eval-every", type=int, default=5_000)
+    parser.add_argument("--eval-every", type=int, default=2_500)
     parser.add_argument("--eval-episodes", type=int, default=20)
     parser.add_argument("--target", type=float, default=475.0)
     parser.add_argument("--seed", type=int, default=None, help="default: the preset's seed")
@@ -48,6 +50,9 @@ def main(argv: list[str] | None = None) -> int:
         session = new_session(config, run_dir)
         print(f"cartpole preset{' with ' + str(changed) if changed else ''}, seed {config.seed}, "
               f"torch {torch.__version__}, {torch.get_num_threads()} thread(s)", flush=True)
+        print(f"machine: {os.cpu_count()} CPU(s) {platform.machine()}, load average "
+              f"{os.getloadavg()[0]:.1f} at the start (wall times grow with the load; "
+              f"CPU time much less)", flush=True)
         cpu_started = time.process_time()
         eval_env = make_env(config)
         agent = session.agent
@@ -84,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"REACHED mean greedy return {mean:.1f} ≥ {args.target} over {args.eval_episodes} "
           f"episodes after {step:,} env steps, {wall:.1f} s wall "
           f"({wall - eval_seconds:.1f} s training, {eval_seconds:.1f} s evaluating), "
-          f"{cpu:.1f} s of CPU time")
+          f"{cpu:.1f} s of CPU time; load average {os.getloadavg()[0]:.1f} at the end")
     return 0
 
 

@@ -123,6 +123,10 @@ def test_a_short_cartpole_run_writes_everything_and_resumes(capsys, tmp_path):
     assert int(more[len(rows)]["step"]) > 300
     assert json.loads((run / "config.json").read_text())["total_steps"] == 450
     assert sorted(p.name for p in run.glob("replay-*.pt")) == ["replay-450.pt"]
+    before = (run / "last").read_bytes()
+    assert main(["train", "--resume", str(run), "--steps", "400"]) == 0
+    assert "already at 450 steps (budget 400); nothing to do" in capsys.readouterr().out
+    assert (run / "last").read_bytes() == before
 
 
 def test_a_short_real_pong_run_with_the_seed_preset(capsys, tmp_path):

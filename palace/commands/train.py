@@ -213,6 +213,11 @@ def run(args: argparse.Namespace) -> int:
     total = config.total_steps if by_steps else config.episodes
     unit = "steps" if by_steps else "episodes"
     done_so_far = agent.step if by_steps else session.finished_episodes
+    if plan.resume and done_so_far >= total:
+        session.env.close()
+        print(f"{run_dir} is already at {done_so_far} {unit} (budget {total}); nothing to do. "
+              f"Give a larger --{unit} to train on.", flush=True)
+        return 0
     verb = "resuming" if plan.resume else "training"
     print(f"{verb} {config.preset} in {run_dir} on {agent.device}: {done_so_far}/{total} {unit}"
           f" done, ε {agent.epsilon:.3f}", flush=True)

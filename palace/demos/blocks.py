@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -50,4 +50,4 @@ class Series:
     marks: list[tuple[float, str]] = field(default_factory=list)  # (x, label) to highlight
 
 
-Block = Union[Text, Table, Image, Series]
+Block = Text | Table | Image | Series

@@ -8,14 +8,11 @@ only when a demo first runs, so importing this module stays cheap.
 
 from __future__ import annotations
 
-import contextlib
-import threading
-from collections.abc import Iterator
 from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
 
-from palace.demos.base import Choice, Range, demo
+from palace.demos.base import Choice, Range, demo, one_torch_thread
 from palace.demos.blocks import Block, Image, Series, Table, Text
 
 if TYPE_CHECKING:
@@ -29,7 +26,6 @@ BALL_RGB = (236, 236, 236)
 # The ball is served about 60 emulator frames after a reset; before that the court is empty.
 FIRST_BALL_FRAME = 60
 
-_env_lock = threading.RLock()  # re-entrant: a helper may nest inside a demo
 _raw_env: gymnasium.Env | None = None
 
 
@@ -50,23 +46,6 @@ def pong_env() -> gymnasium.Env:
     return _raw_env
 
 
-@contextlib.contextmanager
-def one_torch_thread() -> Iterator[None]:
-    """Run torch on one thread for the duration (and the shared emulator under its lock).
-
-    On a busy 2-core machine torch's thread pool makes small reductions ~50× slower (a 210×160
-    channel mean: ~45 ms on 2 threads vs ~0.6 ms on 1, measured under load); demo tensors are
-    small, so one thread is always the faster choice.
-    """
-    import torch
-
-    with _env_lock:
-        previous = torch.get_num_threads()
-        torch.set_num_threads(1)
-        try:
-            yield
-        finally:
-            torch.set_num_threads(previous)
 
 
 def wrapper(skip: int = 4, interpolation_mode: str = "nearest") -> Any:

@@ -9,40 +9,20 @@ imported inside the functions, so importing this module stays cheap.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import random
-import threading
 import time
 from collections import deque
-from collections.abc import Iterator
 from typing import Annotated, Any
 
 import numpy as np
 
-from palace.demos.base import Choice, DemoParamError, Range, demo
+from palace.demos.base import DEMO_LOCK, Choice, DemoParamError, Range, demo, one_torch_thread
 from palace.demos.blocks import Block, Image, Series, Table, Text
 
-_lock = threading.RLock()
 MODEL_ACTION_CHOICES = ("NOOP", "DOWN", "UP")
 
 
-@contextlib.contextmanager
-def one_torch_thread() -> Iterator[None]:
-    """Run torch on one thread while a demo runs (and hold this room's lock).
-
-    The demos' tensors are small: on this busy 2-core machine one Nature CNN forward pass on one
-    state took ~1.1 ms on 1 thread and 15-24 ms on 2 (measured under load).
-    """
-    import torch
-
-    with _lock:
-        previous = torch.get_num_threads()
-        torch.set_num_threads(1)
-        try:
-            yield
-        finally:
-            torch.set_num_threads(previous)
 
 
 # ---------------------------------------------------------------- shared, built once
@@ -222,7 +202,7 @@ def fill_count(size: int, percent: float) -> int:
 
     agent, env = _cartpole()
     buffer = ReplayBuffer(size, env.observation_space.shape, 1, state_dtype=torch.float32, seed=0)
-    with _lock:
+    with DEMO_LOCK:
         agent.fill(env, buffer, percent=percent)
     return len(buffer)
 

@@ -10,33 +10,16 @@ cheap.
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import threading
-from collections.abc import Iterator
 from typing import Annotated, Any
 
-from palace.demos.base import Choice, Range, demo
+from palace.demos.base import DEMO_LOCK, Choice, Range, demo, one_torch_thread
 from palace.demos.blocks import Block, Series, Table, Text
 
-_lock = threading.RLock()
 ACTION_NAMES = ("NOOP", "DOWN", "UP")
 REAL_TRANSITIONS = 40  # random-play Pong steps kept for the demos (each step is 20 frames)
 
 
-@contextlib.contextmanager
-def one_torch_thread() -> Iterator[None]:
-    """Hold this room's lock and run torch on one thread: the batches here are tiny, and on a
-    busy 2-core machine a second thread costs more in contention than it gives."""
-    import torch
-
-    with _lock:
-        previous = torch.get_num_threads()
-        torch.set_num_threads(1)
-        try:
-            yield
-        finally:
-            torch.set_num_threads(previous)
 
 
 # ---------------------------------------------------------------- shared, built once
@@ -52,7 +35,7 @@ def seed_config() -> Any:
 
 def pong_lab() -> tuple[Any, Any, dict[str, Any]]:
     """The shared lab, built once even when two worker threads ask for it at the same time."""
-    with _lock:
+    with DEMO_LOCK:
         return _build_pong_lab()
 
 

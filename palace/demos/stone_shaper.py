@@ -14,29 +14,15 @@ import functools
 import math
 import os
 import random
-import threading
 from collections.abc import Iterator
 from typing import Annotated, Any
 
-from palace.demos.base import DemoParamError, Range, demo
+from palace.demos.base import DemoParamError, Range, demo, one_torch_thread
 from palace.demos.blocks import Block, Series, Table, Text
 
-_lock = threading.RLock()
 MAX_POINTS = 400  # a Series longer than this is thinned: a terminal plot has ~80 columns
 
 
-@contextlib.contextmanager
-def one_torch_thread() -> Iterator[None]:
-    """Hold this room's lock and run torch on one thread (tiny tensors, busy 2-core machine)."""
-    import torch
-
-    with _lock:
-        previous = torch.get_num_threads()
-        torch.set_num_threads(1)
-        try:
-            yield
-        finally:
-            torch.set_num_threads(previous)
 
 
 @contextlib.contextmanager

@@ -32,8 +32,7 @@ async def test_map_shows_the_five_rooms_in_route_order_with_their_progress(app):
         assert isinstance(app.screen, MapScreen)
         boxes = sorted(app.screen.query(RoomBox), key=lambda b: b.room.number)
         assert [b.border_title for b in boxes] == [
-            "1 · Drawing Table", "2 · Drawing Compass", "3 · Plumb Line", "4 · Stone",
-            "5 · Stone Shaper",
+            "1 Drawing Table", "2 Drawing Compass", "3 Plumb Line", "4 Stone", "5 Stone Shaper",
         ]
         first = boxes[0]
         assert "2 objects" in str(first.query_one(".objects").render())

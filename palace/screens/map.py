@@ -41,7 +41,7 @@ class RoomBox(Vertical, can_focus=True):
     def __init__(self, room: Any) -> None:
         super().__init__(id=f"room-{room.number}", classes="room-box")
         self.room = room
-        self.border_title = f"{room.number} · {room.name}"
+        self.border_title = f"{room.number} {room.name}"
 
     def compose(self) -> ComposeResult:
         count = len(self.room.cards)
@@ -90,9 +90,9 @@ class MapScreen(Screen):
             with Container(id="route"):
                 # Row 1: rooms 1 → 2 → 3
                 yield self._box(rooms, 1)
-                yield Static("──▶", classes="arrow")
+                yield Static("─▶", classes="arrow")
                 yield self._box(rooms, 2)
-                yield Static("──▶", classes="arrow")
+                yield Static("─▶", classes="arrow")
                 yield self._box(rooms, 3)
                 # Row 2: the turn down from 3 to 4
                 for _ in range(4):
@@ -102,7 +102,7 @@ class MapScreen(Screen):
                 yield Static(GUIDE, id="guide")
                 yield Static("", classes="gap")
                 yield self._box(rooms, 5)
-                yield Static("◀──", classes="arrow")
+                yield Static("◀─", classes="arrow")
                 yield self._box(rooms, 4)
         yield Footer()
 

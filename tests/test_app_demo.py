@@ -102,6 +102,20 @@ async def test_an_out_of_range_value_is_refused_inline_and_nothing_runs(app):
         assert str(panel.query_one("#error-decay").render()) == ""
 
 
+async def test_a_failed_run_clears_the_results_of_the_run_before(app):
+    async with app.run_test(size=(80, 24)) as pilot:
+        panel = await open_card(app, pilot, "drawing-compass.second")  # the slow demo
+        panel.run()
+        await finish(app, pilot)
+        assert panel.query_one("#demo-results").children
+        panel.query_one("#param-fail", Input).value = "yes"
+        await pilot.pause()
+        panel.run()
+        await finish(app, pilot)
+        assert panel.state == "error" and "ValueError: asked to fail" in panel.last_error
+        assert not panel.query_one("#demo-results").children
+
+
 async def test_a_failing_demo_shows_a_one_line_error_and_the_app_keeps_running(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.second")

@@ -62,9 +62,11 @@ def broken_demo(size: Annotated[int, Range(1, 5)] = 2) -> list:
 
 
 @demo("A slow demo")
-def slow_demo(seconds: Annotated[float, Range(0.0, 5.0)] = 0.3) -> list:
-    """Takes a while, so a second Run can overtake it."""
+def slow_demo(seconds: Annotated[float, Range(0.0, 5.0)] = 0.3, fail: bool = False) -> list:
+    """Takes a while, so a second Run can overtake it; `fail` makes it raise afterwards."""
     time.sleep(seconds)
+    if fail:
+        raise ValueError("asked to fail")
     return [Text(f"slept {seconds} s")]
 
 

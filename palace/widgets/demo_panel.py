@@ -239,4 +239,6 @@ class DemoPanel(Vertical):
         error = self.query_one("#demo-error", Static)
         error.update(message)
         error.add_class("shown")
-        self.runs_finished += run_number is not None
+        if run_number is not None:  # a run that ended badly: its older results no longer apply
+            self.runs_finished += 1
+            self.query_one("#demo-results", Vertical).remove_children()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 from test_app_support import tiny_palace
+from textual.command import CommandList
 
 from palace.app import PalaceApp
 from palace.screens.card import CardScreen
@@ -54,7 +55,13 @@ async def test_command_palette_finds_a_card_by_its_object(app):
         await pilot.press("ctrl+p")
         await pilot.pause()
         await pilot.press(*"Mirror 4")
-        await pilot.pause(0.5)
+        for _ in range(100):  # the palette searches in the background
+            await pilot.pause(0.05)
+            hits = app.screen.query(CommandList)
+            if hits and hits.first().option_count and "Mirror 4" in str(
+                hits.first().get_option_at_index(0).prompt
+            ):
+                break
         await pilot.press("enter")
         await pilot.pause()
         assert isinstance(app.screen, CardScreen) and app.screen.card_id == "stone.second"

@@ -224,3 +224,16 @@ def test_a_pickle_that_would_run_code_is_refused_and_not_run(tmp_path, writer, w
 
 def _no_warning_check():
     return contextlib.nullcontext()
+
+
+def test_a_stop_during_the_fill_saves_last_with_the_partial_buffer(tmp_path):
+    config = CARTPOLE.with_overrides({"fill_percent": "50"})  # 250 random transitions
+    session = new_session(config, tmp_path)
+    asked = iter(range(10_000))
+    events = list(session.events(should_stop=lambda: next(asked) >= 100))
+    kinds = [type(e).__name__ for e in events]
+    assert kinds == ["FillEvent", "SaveEvent"]
+    assert len(session.replay_buffer) == 101  # stopped right after the 101st transition
+    resumed = resume_session(tmp_path)
+    assert resumed.agent.step == 0 and len(resumed.replay_buffer) == 101
+    assert not resumed.needs_fill

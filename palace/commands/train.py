@@ -28,7 +28,25 @@ if TYPE_CHECKING:
 HELP = "train a DQN agent (progress bar, metrics.csv, metrics.png, checkpoints last and best)"
 
 
+EPILOG = """\
+The run folder gets config.json, metrics.csv (one row per episode), metrics.png (reward,
+loss and ε, smoothed), and the checkpoints `last` (about every 30 s, at the end and on
+Ctrl-C) and `best` (best mean return of the last 10 episodes, from checkpoint_min_episodes
+on). Ctrl-C stops at the next step, saves `last` and exits with code 130; an episode cut
+short is not counted. The replay buffer is saved next to `last` when it is at most 256 MiB
+(CartPole); otherwise --resume refills it by random play (fill_percent).
+
+examples:
+  palace train --preset cartpole
+  palace train --preset seed --episodes 50 --set batch_size=32 --run-dir runs/pong
+  palace train --resume runs/pong --episodes 100
+  palace eval runs/pong/best --episodes 5 --gif pong.gif
+"""
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.epilog = EPILOG
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
     # Values are taken as text and checked in `validate`, so that every refusal is one line
     # ("palace: error: ...") rather than argparse's usage dump.
     parser.add_argument("--preset", metavar="NAME",

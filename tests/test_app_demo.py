@@ -62,8 +62,8 @@ async def test_run_key_runs_the_demo_and_draws_every_block(app):
         assert "ε is 0.349" in text.source  # 0.9¹⁰ = 0.3487
         table = results.query_one(DataTable)
         assert table.row_count == 5 and [str(c.label) for c in table.columns.values()] == [
-            "episode", "epsilon"]
-        assert table.get_row_at(1) == ["1", "0.900"]
+            "episode", "ε[t]"]
+        assert [str(cell) for cell in table.get_row_at(1)] == ["1", "0.900"]
         plot = results.query_one(SeriesPlot)
         assert plot.series.lines["epsilon"][0] == 1.0
         frame = results.query_one(FrameView)

@@ -231,3 +231,17 @@ async def test_the_map_recounts_progress_when_the_learner_comes_back(app):
         first = min(app.screen.query(RoomBox), key=lambda b: b.room.number)
         assert str(first.query_one(".progress").render()).startswith("due ")
         assert "new 1" in str(first.query_one(".progress").render())
+
+
+async def test_square_brackets_in_content_show_as_written_not_as_markup(app):
+    async with app.run_test(size=(100, 32)) as pilot:
+        await pilot.press("5")
+        objects = app.screen.query_one("#objects", OptionList)
+        await pilot.pause()
+        shown = [objects.render_line(y).text for y in range(objects.size.height)]
+        assert any("2. Mirror 5 — Q[s][a] and smoothed[t]" in line for line in shown), shown
+        objects.highlighted = 1
+        await pilot.press("enter")
+        await settle(app, pilot)
+        assert str(app.screen.query_one("#formula").render()) == "y[t] = Q[s][a]"
+        assert "Q[s][a] and smoothed[t]" in str(app.screen.query_one("#card-title").render())

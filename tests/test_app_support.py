@@ -49,7 +49,7 @@ def epsilon_demo(
     pixels[:4, :, 0] = 255  # red upper half: easy to find in a rendered frame
     return [
         Text(f"After **{episodes}** episodes ε is {values[-1]:.3f}."),
-        Table(["episode", "epsilon"], [[i, f"{v:.3f}"] for i, v in enumerate(values[:5])], "first episodes"),
+        Table(["episode", "ε[t]"], [[i, f"{v:.3f}"] for i, v in enumerate(values[:5])], "first episodes"),
         Series(list(range(len(values))), {"epsilon": values}, "ε per episode", "episode", "ε"),
         Image(pixels, "a tiny picture", "red over black"),
     ]
@@ -71,7 +71,7 @@ def slow_demo(seconds: Annotated[float, Range(0.0, 5.0)] = 0.3, fail: bool = Fal
 
 
 def _card(room_id: str, slug: str, obj: str, concept: str, demo_name: str | None,
-          code: str | None) -> str:
+          code: str | None, formula: str = "ε ← max(ε_min, ε·decay)") -> str:
     lines = [
         "[[cards]]",
         f'id = "{room_id}.{slug}"',
@@ -80,7 +80,7 @@ def _card(room_id: str, slug: str, obj: str, concept: str, demo_name: str | None
         f'story = "A {obj.lower()} stands in the {room_id} room, impossible to forget."',
         f'meaning = "{concept} explained plainly."',
         'why = "Because the algorithm needs it."',
-        'formula = "ε ← max(ε_min, ε·decay)"',
+        f'formula = "{formula}"',
         'paper_check = "The paper does the same."',
     ]
     if code:
@@ -117,7 +117,10 @@ def write_palace(root: Path) -> Path:
             _card(room_id, "first", f"Lantern {number}", f"Idea {number}a", first_demo,
                   f"{DEMO_MODULE}:discount" if room_id == "stone" else
                   "dqn.schedules:exponential_epsilon"),
-            _card(room_id, "second", f"Mirror {number}", f"Idea {number}b", second_demo, None),
+            # Square brackets in text (Q[s][a]) look like markup: the last room checks they show
+            _card(room_id, "second", f"Mirror {number}",
+                  "Q[s][a] and smoothed[t]" if number == 5 else f"Idea {number}b", second_demo,
+                  None, "y[t] = Q[s][a]" if number == 5 else "ε ← max(ε_min, ε·decay)"),
         ])
         (content / "rooms" / f"{room_id}.toml").write_text(text, encoding="utf-8")
     return content

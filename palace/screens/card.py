@@ -8,6 +8,7 @@ from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import VerticalScroll
+from textual.markup import escape
 from textual.screen import Screen
 from textual.widgets import Button, Footer, Header, Markdown, Static
 
@@ -54,15 +55,15 @@ class CardScreen(Screen):
         yield Header()
         with VerticalScroll(id="card"):
             yield Static(
-                f"[b]{card.object}[/b] — {card.concept}\n"
-                f"[dim]Room {room.number} · {room.name} · object {index + 1} of {len(room.cards)}[/dim]",
+                f"[b]{escape(card.object)}[/b] — {escape(card.concept)}\n"
+                f"[dim]Room {room.number} · {escape(room.name)} · object {index + 1} of {len(room.cards)}[/dim]",
                 id="card-title",
             )
             yield from _section("The scene — picture it", "story", Markdown(card.story))
             yield from _section("What it means", "meaning", Markdown(card.meaning))
             yield from _section("Why DQN needs it", "why", Markdown(card.why))
             if card.formula:
-                yield from _section("Formula", "formula", Static(card.formula, id="formula"))
+                yield from _section("Formula", "formula", Static(escape(card.formula), id="formula"))
             if card.paper_check:
                 yield from _section("Paper check", "paper-check", Markdown(card.paper_check))
             if card.code:
@@ -78,7 +79,7 @@ class CardScreen(Screen):
                              classes="section-title")
                 for prompt in card.prompts:
                     kind = PROMPT_KIND_NAMES.get(prompt.kind, prompt.kind)
-                    yield Static(f"• {prompt.question} [dim]({kind})[/dim]", classes="prompt")
+                    yield Static(f"• {escape(prompt.question)} [dim]({kind})[/dim]", classes="prompt")
                 yield Button("Quiz me on this card (r)", id="quiz")
         yield Footer()
 

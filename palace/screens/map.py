@@ -9,6 +9,7 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Container, Vertical
 from textual.events import Click
+from textual.markup import escape
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Static
 
@@ -41,11 +42,11 @@ class RoomBox(Vertical, can_focus=True):
     def __init__(self, room: Any) -> None:
         super().__init__(id=f"room-{room.number}", classes="room-box")
         self.room = room
-        self.border_title = f"{room.number} {room.name}"
+        self.border_title = escape(f"{room.number} {room.name}")
 
     def compose(self) -> ComposeResult:
         count = len(self.room.cards)
-        yield Static(self.room.topic, classes="topic")
+        yield Static(escape(self.room.topic), classes="topic")
         yield Static(f"{count} object{'s' if count != 1 else ''}", classes="objects")
         yield Static(progress_line(None), classes="progress")
 
@@ -85,7 +86,7 @@ class MapScreen(Screen):
         yield Header()
         with Container(id="map"):
             title = getattr(self.app.palace, "title", "DQN Palace")
-            yield Static(f"[b]{title}[/b] — press 1–5, or walk with the arrows "
+            yield Static(f"[b]{escape(title)}[/b] — press 1–5, or walk with the arrows "
                          "and Enter", id="map-title")
             with Container(id="route"):
                 # Row 1: rooms 1 → 2 → 3

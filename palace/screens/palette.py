@@ -6,6 +6,7 @@ from collections.abc import Callable
 from functools import partial
 
 from textual.command import DiscoveryHit, Hit, Hits, Provider
+from textual.content import Content
 
 
 class PalaceCommands(Provider):
@@ -39,7 +40,8 @@ class PalaceCommands(Provider):
     async def discover(self) -> Hits:
         for title, callback, help_text, shown in self._commands():
             if shown:
-                yield DiscoveryHit(title, callback, help=help_text)
+                # Content, not a str: an object such as "Q[s][a]" must not be read as markup
+                yield DiscoveryHit(Content(title), callback, text=title, help=help_text)
 
     async def search(self, query: str) -> Hits:
         matcher = self.matcher(query)

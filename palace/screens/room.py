@@ -7,6 +7,7 @@ from typing import Any
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Vertical, VerticalScroll
+from textual.markup import escape
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Markdown, OptionList, Static
 from textual.widgets.option_list import Option
@@ -41,7 +42,7 @@ class RoomScreen(Screen):
         yield Header()
         with Vertical(id="room"):
             yield Static(
-                f"[b]Room {room.number} of {len(rooms)} · {room.name}[/b]\n[i]{room.topic}[/i]",
+                f"[b]Room {room.number} of {len(rooms)} · {escape(room.name)}[/b]\n[i]{escape(room.topic)}[/i]",
                 id="room-title",
             )
             with VerticalScroll(id="room-intro"):
@@ -49,11 +50,11 @@ class RoomScreen(Screen):
             count = len(room.cards)
             yield Static(f"[b]Objects in this room[/b] ({count}) — Enter opens one", id="objects-title")
             options = [
-                Option(f"{i}. {card.object} — {card.concept}", id=card.id)
+                Option(escape(f"{i}. {card.object} — {card.concept}"), id=card.id)
                 for i, card in enumerate(room.cards, 1)
             ]
             yield OptionList(*options, id="objects")
-            yield Static(self._route_hint(), id="route-hint")
+            yield Static(escape(self._route_hint()), id="route-hint")
         yield Footer()
 
     def _route_hint(self) -> str:

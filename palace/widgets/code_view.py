@@ -10,6 +10,7 @@ from __future__ import annotations
 from rich.syntax import Syntax
 from rich.text import Text
 from textual import work
+from textual.markup import escape
 from textual.widgets import Static
 
 
@@ -30,7 +31,7 @@ class CodeView(Static):
                          id=id, classes="code-view")
         self.ref = ref
         self.source: str | None = None
-        self.border_title = ref
+        self.border_title = escape(ref)
 
     def on_mount(self) -> None:
         self.load_source()

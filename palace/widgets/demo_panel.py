@@ -10,9 +10,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from rich.text import Text
 from textual import on, work
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
+from textual.markup import escape
 from textual.widget import Widget
 from textual.widgets import Button, DataTable, Input, Label, LoadingIndicator, Markdown, Static
 from textual.worker import get_current_worker
@@ -35,10 +37,11 @@ def block_widgets(block: Any) -> list[Widget]:
         return [Markdown(block.markdown, classes="result-text")]
     if isinstance(block, blocks.Table):
         table: DataTable = DataTable(show_cursor=False, zebra_stripes=True, classes="result-table")
-        table.add_columns(*[str(c) for c in block.columns])
-        table.add_rows([[str(cell) for cell in row] for row in block.rows])
+        # Text, not str: a cell such as "Q[s]" must not be read as markup
+        table.add_columns(*[Text(str(c)) for c in block.columns])
+        table.add_rows([[Text(str(cell)) for cell in row] for row in block.rows])
         table.styles.height = min(len(block.rows) + 1, 16)
-        return ([Static(f"[b]{block.title}[/b]", classes="result-title")] if block.title else []) + [table]
+        return ([Static(f"[b]{escape(block.title)}[/b]", classes="result-title")] if block.title else []) + [table]
     if isinstance(block, blocks.Series):
         from palace.widgets.plot import SeriesPlot
 
@@ -53,10 +56,11 @@ def image_column(block: blocks.Image) -> Vertical:
     height, width = block.pixels.shape[:2]
     parts: list[Widget] = []
     if block.title:
-        parts.append(Static(f"[b]{block.title}[/b] ({width}×{height} px)", classes="result-title"))
+        parts.append(Static(f"[b]{escape(block.title)}[/b] ({width}×{height} px)",
+                            classes="result-title"))
     parts.append(FrameView(block.pixels, classes="result-image"))
     if block.caption:
-        parts.append(Static(block.caption, classes="result-caption"))
+        parts.append(Static(escape(block.caption), classes="result-caption"))
     return Vertical(*parts, classes="result-picture")
 
 
@@ -115,7 +119,7 @@ class DemoPanel(Vertical):
         self._run_number = 0
 
     def compose(self) -> ComposeResult:
-        yield Static(f"loading the experiment {self.ref} …", id="demo-title")
+        yield Static(escape(f"loading the experiment {self.ref} …"), id="demo-title")
         yield Vertical(id="demo-params")
         with Horizontal(id="demo-run-row"):
             yield Button("Run the experiment (d)", id="demo-run", variant="primary", disabled=True)
@@ -140,12 +144,12 @@ class DemoPanel(Vertical):
     def _show_demo(self, demo: Any) -> None:
         self.demo = demo
         self.state = "ready"
-        summary = f"\n{demo.summary}" if demo.summary else ""
-        self.query_one("#demo-title", Static).update(f"[b]Experiment: {demo.title}[/b]{summary}")
+        summary = f"\n{escape(demo.summary)}" if demo.summary else ""
+        self.query_one("#demo-title", Static).update(f"[b]Experiment: {escape(demo.title)}[/b]{summary}")
         params = self.query_one("#demo-params", Vertical)
         for param in demo.params:
             params.mount(Horizontal(
-                Label(f"{param.name} ({param.describe()})", classes="param-label"),
+                Label(escape(f"{param.name} ({param.describe()})"), classes="param-label"),
                 Input(str(param.default), id=f"param-{param.name}", classes="param-input"),
                 classes="param-row",
             ))
@@ -171,7 +175,7 @@ class DemoPanel(Vertical):
         param = next((p for p in self.demo.params if p.name == name), None)
         if param is not None:
             error = self._check(param)
-            self.query_one(f"#error-{name}", Static).update(error or "")
+            self.query_one(f"#error-{name}", Static).update(escape(error or ""))
             event.input.set_class(error is not None, "-invalid")
 
     @on(Input.Submitted, ".param-input")
@@ -237,7 +241,7 @@ class DemoPanel(Vertical):
         self.last_error = message
         self.remove_class("running")
         error = self.query_one("#demo-error", Static)
-        error.update(message)
+        error.update(escape(message))
         error.add_class("shown")
         if run_number is not None:  # a run that ended badly: its older results no longer apply
             self.runs_finished += 1

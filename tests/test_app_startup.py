@@ -86,3 +86,36 @@ def test_native_writes_to_fd2_go_to_a_log_while_the_app_draws(palace_home):
     assert b"drawn by the app" in seen and b"after the app" in seen
     assert b"banner" not in seen
     assert (palace_home / "native-output.log").read_bytes() == b"A.L.E banner from C++\n"
+
+
+def test_the_palace_command_opens_the_map_in_a_terminal_and_q_quits(palace_home):
+    """`palace` for real: a pseudo-terminal, the real content, the map drawn, q, exit status 0."""
+    import fcntl
+    import os
+    import pty
+    import select
+    import struct
+    import termios
+    import time
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))
+    env = {**os.environ, "PALACE_HOME": str(palace_home), "TERM": "xterm-256color"}
+    proc = subprocess.Popen([sys.executable, "-m", "palace"], stdin=slave, stdout=slave,
+                            stderr=slave, env=env, close_fds=True)
+    os.close(slave)
+    seen = b""
+    deadline = time.monotonic() + 30
+    try:
+        while b"Stone Shaper" not in seen and time.monotonic() < deadline:
+            if select.select([master], [], [], 0.1)[0]:
+                seen += os.read(master, 65536)
+        assert b"Stone Shaper" in seen, seen[-500:]
+        assert b"Drawing Table" in seen
+        os.write(master, b"q")
+        status = proc.wait(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        os.close(master)
+    assert status == 0

@@ -78,8 +78,10 @@ class FrameReplayBuffer:
         self.written = 0  # slots written in all (≥ size once the buffer has wrapped)
         self.count = 0  # sampleable transitions (slots with valid = True)
         self._last_next: Tensor | None = None  # the previous transition's next state
-        # Oldest frame first: offsets back from the newest frame of a stack.
+        # Oldest frame first: offsets back from the newest frame of a stack. The sampling
+        # window adds offset -1, the next state's newest frame (one slot ahead).
         self._back = torch.arange(self.stack - 1, -1, -1, dtype=torch.long)
+        self._window_back = torch.arange(self.stack - 1, -2, -1, dtype=torch.long)
         self.rng = np.random.default_rng(_seed_from_global() if seed is None else seed)
         self._bind_views()
 
@@ -160,10 +162,24 @@ class FrameReplayBuffer:
                 return torch.from_numpy(keep[:batch_size])
             draw = min(filled, draw * 2)
 
+    def _windows(self, slots: Tensor) -> Tensor:
+        """uint8 [B, stack + 1, H, W]: each state's frames followed by its next state's newest.
+
+        A state and its next state share `stack - 1` frames, so one window of `stack + 1`
+        frames holds both: state = window[:, :-1], next state = window[:, 1:]. The padding
+        agrees too: slot i+1 of a valid transition has seg_step = min(seg_step[i] + 1, stack - 1),
+        so clamping the window at the stretch's first frame pads both stacks as `_stacks` does.
+        """
+        back = torch.minimum(self._window_back.unsqueeze(0), self.seg_step[slots].long().unsqueeze(1))
+        return self.frames[(slots.unsqueeze(1) - back) % self.size]
+
     def _gather(self, slots: Tensor) -> Batch:
         device = self.device
-        states = self._stacks(slots).to(device).float().div_(255.0)
-        next_states = self._stacks((slots + 1) % self.size).to(device).float().div_(255.0)
+        # One gather and one uint8 → float conversion for states and next states together
+        # (5 frames a transition instead of 8; measured ~1.5 ms less per batch of 32 here).
+        # The two are overlapping views of one tensor: read them, do not write into them.
+        pixels = self._windows(slots).to(device).float().div_(255.0)
+        states, next_states = pixels[:, :-1], pixels[:, 1:]
         actions = self._model_action[self.actions[slots].long()].to(device)
         return states, actions, self.rewards[slots].to(device), next_states, self.done[slots].to(device)
 

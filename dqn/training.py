@@ -213,10 +213,12 @@ def _build(config: Config, run_dir: Path, device: str | torch.device | None) -> 
     set_config_seed(config.seed)
     env = make_env(config)
     agent = AgentDQN.from_env(config, env, device)
-    if agent.device.type == "cpu" and "OMP_NUM_THREADS" not in os.environ:
+    if (agent.device.type == "cpu" and getattr(config, "torch_threads", 0) == 0
+            and "OMP_NUM_THREADS" not in os.environ):
         # One intra-op thread: on a busy 2-core CPU, torch's worker threads spin and made
         # training far slower (measured under load: CartPole 108 s vs 5.6 s for 3,000 steps;
-        # Nature-CNN batch-32 updates 48 s vs 7 s). OMP_NUM_THREADS overrides this choice.
+        # Nature-CNN batch-32 updates 48 s vs 7 s). `--set torch_threads=N` or
+        # OMP_NUM_THREADS overrides this choice.
         torch.set_num_threads(1)
     try:
         replay_buffer = build_replay_buffer(config, agent.obs_shape, agent.device,

@@ -11,11 +11,17 @@ from dqn.preprocessing import PreprocessingWrapper
 _ale_registered = False
 
 
-def _register_ale() -> None:
+def register_ale() -> None:
+    """Register the Atari envs with Gymnasium (once), with ALE's start-up banner silenced.
+
+    ALE prints its banner straight to the process's stdout at every ROM load; under a
+    full-screen terminal app that would scribble over the screen.
+    """
     global _ale_registered
     if not _ale_registered:
         import ale_py
 
+        ale_py.ALEInterface.setLoggerMode(ale_py.LoggerMode.Error)
         gym.register_envs(ale_py)
         _ale_registered = True
 
@@ -31,7 +37,7 @@ def make_env(config: Any, render_mode: str | None = None) -> gym.Env:
     pipeline = config.pipeline
     if pipeline == "vector":
         return gym.make(config.env_id, render_mode=render_mode)
-    _register_ale()
+    register_ale()
     if pipeline == "article":
         env = gym.make(config.env_id, render_mode=render_mode)
         return PreprocessingWrapper(env, skip=config.skip, resize=config.resize,

@@ -113,7 +113,7 @@ class PongSession:
                  hold: ActionHold | None = None) -> None:
         import gymnasium as gym
 
-        from dqn.envs import _register_ale
+        from dqn.envs import register_ale
         from dqn.preprocessing import PreprocessingWrapper
 
         if mode not in ("play", "watch"):
@@ -122,10 +122,7 @@ class PongSession:
             raise ValueError(f"speed {speed} is outside 0.1..4 (1 = the Atari's own 60 frames/s)")
         if not 0.0 <= epsilon <= 1.0:
             raise ValueError(f"epsilon {epsilon} is outside 0..1")
-        _register_ale()
-        from ale_py import ALEInterface, LoggerMode
-
-        ALEInterface.setLoggerMode(LoggerMode.Error)  # its banner would scribble over the screen
+        register_ale()
         import torch
 
         # One 84×84 stack and one forward pass per kept frame are tiny: a second intra-op

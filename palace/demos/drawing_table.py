@@ -33,12 +33,11 @@ def pong_env() -> gymnasium.Env:
     """The shared raw Pong emulator (no wrapper), created on first use. Use it under `one_torch_thread()`."""
     global _raw_env
     if _raw_env is None:
-        import ale_py
         import gymnasium
 
-        # ALE's start-up banner is written straight to the terminal, under the TUI's feet.
-        ale_py.ALEInterface.setLoggerMode(ale_py.LoggerMode.Error)
-        gymnasium.register_envs(ale_py)
+        from dqn.envs import register_ale
+
+        register_ale()  # also silences ALE's banner, which would scribble over the TUI
         _raw_env = gymnasium.make(ENV_ID)
         # Seed once: a seeded reset reloads the ROM (~0.2 s). PongNoFrameskip-v4 has no sticky
         # actions, so every later plain reset() replays exactly the same game.

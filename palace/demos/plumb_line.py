@@ -38,13 +38,9 @@ def seed_config() -> Any:
 
 @functools.cache
 def _pong_env() -> Any:
-    import ale_py
-
     from dqn.envs import make_env
 
-    # ALE's start-up banner goes straight to the terminal, under the TUI's feet.
-    ale_py.ALEInterface.setLoggerMode(ale_py.LoggerMode.Error)
-    return make_env(seed_config())
+    return make_env(seed_config())  # make_env keeps ALE's banner off the TUI
 
 
 @functools.cache
@@ -546,13 +542,10 @@ def correlation(batch_size: Annotated[int, Range(2, 64)] = 32,
 @functools.cache
 def _nature_stream(steps: int) -> list[Any]:
     """`steps` transitions of random play through the nature preset's pipeline (built once)."""
-    import ale_py
-
     from dqn.config import get_preset
     from dqn.envs import make_env
     from dqn.replay import Experience
 
-    ale_py.ALEInterface.setLoggerMode(ale_py.LoggerMode.Error)
     env = make_env(get_preset("nature").with_overrides({"device": "cpu"}))
     rng = np.random.default_rng(0)
     state, _ = env.reset(seed=0)

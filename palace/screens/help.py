@@ -13,7 +13,7 @@ from textual.widgets import DataTable, Static
 
 # Keys the app itself answers on every screen.
 APP_KEYS = [
-    ("ctrl+p", "Commands: jump to a room or a card (by object or concept), review, play, stats"),
+    ("ctrl+p", "Commands: find a room or a card (object or concept), review, play"),
     ("ctrl+q", "Quit the palace"),
 ]
 

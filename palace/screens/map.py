@@ -63,11 +63,11 @@ class MapScreen(Screen):
     # Its styles, screens/map.tcss, are loaded by PalaceApp (the map is the base screen).
 
     BINDINGS = [
-        Binding("1", "open_number(1)", "Room 1", show=False),
-        Binding("2", "open_number(2)", "Room 2", show=False),
-        Binding("3", "open_number(3)", "Room 3", show=False),
-        Binding("4", "open_number(4)", "Room 4", show=False),
-        Binding("5", "open_number(5)", "Room 5", show=False),
+        Binding("1", "open_number(1)", "Room 1", show=False, tooltip="Open room 1"),
+        Binding("2", "open_number(2)", "Room 2", show=False, tooltip="Open room 2"),
+        Binding("3", "open_number(3)", "Room 3", show=False, tooltip="Open room 3"),
+        Binding("4", "open_number(4)", "Room 4", show=False, tooltip="Open room 4"),
+        Binding("5", "open_number(5)", "Room 5", show=False, tooltip="Open room 5"),
         Binding("enter", "open_focused", "Open", tooltip="Open the highlighted room"),
         Binding("left", "walk('left')", "Walk left", show=False),
         Binding("right", "walk('right')", "Walk right", show=False),

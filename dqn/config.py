@@ -220,8 +220,10 @@ SEED = Config()
 # practice), ε reaches its floor after 100k agent steps (paper 1M frames), buffer 100k
 # transitions (paper 1M). The frame-level buffer stores each 84×84 frame once (~7.1 KB a
 # transition instead of 56.4 KB), so these 100k take ~0.7 GB and the paper's 1M would fit in ~7 GB.
+# One torch thread: on the busy 2-core CPU a batch-32 update took 4-5× longer with two threads
+# than with one (measured; see docs/PERFORMANCE.md). On an idle many-core CPU try torch_threads=0.
 NATURE = Config(
-    preset="nature", pipeline="atari", reduce_actions=False, replay="frames",
+    preset="nature", pipeline="atari", reduce_actions=False, replay="frames", torch_threads=1,
     buffer_size=100_000, batch_size=32, fill_percent=0.0, learning_starts=2_000,
     train_frequency=4, gamma=0.99, optimizer="adam", learning_rate=1e-4, loss="huber",
     max_grad_norm=10.0, target_update_interval=1_000, target_update_unit="steps",

@@ -1,8 +1,5 @@
 """DQN Palace: a terminal memory palace for Deep Q-Networks, over the real `dqn` package."""
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("dqn-palace")
-except PackageNotFoundError:  # running from a checkout that was never installed
-    __version__ = "0.0.0+checkout"
+# The one place the version is written: pyproject.toml reads it from here (a static string, so
+# `palace` does not pay for importlib.metadata at every start).
+__version__ = "0.1.0"

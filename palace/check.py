@@ -29,14 +29,13 @@ from palace.content import (
     Issue,
     Palace,
     TomlLines,
-    compute_prediction,
     display_path,
-    live_source,
     parse_palace,
     placeholder_problem,
     read_toml,
 )
 from palace.errors import PalaceError
+from palace.live_code import compute_prediction, live_source
 
 MIN_CARDS_PER_ROOM = 6
 MIN_PROMPTS_PER_CARD = 3

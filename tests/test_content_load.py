@@ -11,14 +11,13 @@ import pytest
 from palace import content
 from palace.content import (
     Palace,
-    compute_prediction,
     content_root,
     fill_placeholders,
     format_value,
-    live_source,
     load_palace,
 )
 from palace.errors import PalaceError
+from palace.live_code import compute_prediction, live_source
 
 FIXTURES = Path(__file__).parent / "fixtures"
 GOOD = FIXTURES / "content_good"

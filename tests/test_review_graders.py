@@ -116,7 +116,7 @@ def test_predict_numbers_text_and_booleans():
 
 
 def test_predict_against_the_value_the_project_code_computes(prompts):
-    from palace.content import compute_prediction
+    from palace.live_code import compute_prediction
 
     p = prompts["leftfire"]
     value = compute_prediction(p)

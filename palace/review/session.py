@@ -102,12 +102,12 @@ def prepare(palace: Any, prompt: Any) -> PromptView:
             view.lines = [f"{k + 1}. {prompt.items[i]}" for k, i in enumerate(order)]
             view.grade_context["shown_order"] = order
         elif prompt.kind == "cloze":
-            from palace.content import live_source
+            from palace.live_code import live_source
 
             source = live_source(prompt.code)
             view.lines = source.replace(prompt.fragment, CLOZE_BLANK, 1).splitlines()
         elif prompt.kind == "predict":
-            from palace.content import compute_prediction
+            from palace.live_code import compute_prediction
 
             view.grade_context["expected_value"] = compute_prediction(prompt)
         elif prompt.kind == "peg":

@@ -1,6 +1,6 @@
 """`CodeView`: the live source of one code reference, syntax-highlighted.
 
-The source is read from the real object at run time (`palace.content.live_source`), so the card
+The source is read from the real object at run time (`palace.live_code.live_source`), so the card
 always shows what runs. Reading it imports the module (and so torch), which takes a while the
 first time: it happens in a thread worker and the view says "reading…" meanwhile.
 """
@@ -38,7 +38,7 @@ class CodeView(Static):
 
     @work(thread=True, group="code-view")
     def load_source(self) -> None:
-        from palace.content import live_source
+        from palace.live_code import live_source
 
         try:
             source = live_source(self.ref)

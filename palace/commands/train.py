@@ -246,6 +246,7 @@ def run(args: argparse.Namespace) -> int:
         TextColumn("ε {task.fields[eps]} · reward {task.fields[reward]} · loss "
                    "{task.fields[loss]} · frames {task.fields[frames]} · {task.fields[sps]} steps/s"),
         TimeElapsedColumn(), console=console, transient=False,
+        disable=not console.is_terminal,  # without a terminal: the log lines below instead
     )
     fields = {"eps": f"{agent.epsilon:.3f}", "reward": "–", "loss": "–", "frames": agent.frames,
               "sps": "–"}
@@ -273,6 +274,12 @@ def run(args: argparse.Namespace) -> int:
                               frames=event.frames)
                 progress.update(task, completed=event.step if by_steps else event.episode,
                                 **fields)
+                if not console.is_terminal and event.episode % config.log_interval == 0:
+                    # No live bar without a terminal (CI, nohup, a pipe): a line now and then.
+                    console.print(f"episode {event.episode} · step {event.step} · reward "
+                                  f"{event.total_reward:g} · loss {_fmt(event.mean_loss)} · "
+                                  f"ε {event.epsilon:.3f} · frames {event.frames}",
+                                  highlight=False)
             elif isinstance(event, FillEvent):
                 if fill_task is None:
                     fill_task = progress.add_task("fill", total=event.target, **fields)

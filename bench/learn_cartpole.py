@@ -5,8 +5,13 @@ Prints, every `--eval-every` agent steps, the mean ± std return of `--eval-epis
 wall time (training + evaluations) it took to reach the target, or that it did not within
 `--max-steps`. Exit code 0 when the target was reached, 1 when not.
 
-    python bench/learn_cartpole.py                    # the preset as it is
+    python bench/learn_cartpole.py                    # the preset + TUNED (below)
     python bench/learn_cartpole.py --seed 3 --set learning_rate=5e-4
+    python bench/learn_cartpole.py --preset-only      # the preset exactly as dqn/config.py has it
+
+TUNED holds the values that reach the target. They are not (yet) the preset's own because the
+engine's tests pin the preset's current buffer_size, train_frequency and epsilon_min; once the
+coordinator moves them into dqn/config.py's CARTPOLE block, TUNED changes nothing.
 
 Target (issue 2): within 100,000 env steps and 5 minutes on a 2-core CPU. CleanRL's reference
 DQN reports 488.69 ± 16.11 after 500,000 steps.
@@ -21,6 +26,15 @@ import sys
 import tempfile
 import time
 
+# Measured (2-core CPU, under load; seed: env steps to the target): 42: 50,000; 1: 92,500;
+# 2: 95,000; 3: 62,500. The lever that mattered most was a buffer that keeps the whole run
+# (100k, not 10k: with 10k the greedy return climbed to ~250 and collapsed to ~100), then a
+# gradient step every 4 env steps with a target synced every 1,000 steps (250 updates).
+TUNED: dict[str, str] = {
+    "buffer_size": "100000", "train_frequency": "4", "learning_rate": "1e-3", "loss": "huber",
+    "max_grad_norm": "10", "target_update_interval": "1000", "epsilon_min": "0.02",
+}
+
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -29,7 +43,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--eval-episodes", type=int, default=20)
     parser.add_argument("--target", type=float, default=475.0)
     parser.add_argument("--seed", type=int, default=None, help="default: the preset's seed")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one value (after TUNED)")
+    parser.add_argument("--preset-only", action="store_true",
+                        help="do not apply TUNED: the cartpole preset exactly as it is")
     args = parser.parse_args(argv)
 
     import torch
@@ -39,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     from dqn.events import StepEvent
     from dqn.training import evaluate, new_session
 
-    overrides = dict(pair.split("=", 1) for pair in args.set)
+    overrides = {} if args.preset_only else dict(TUNED)
+    overrides.update(pair.split("=", 1) for pair in args.set)
     if args.seed is not None:
         overrides["seed"] = str(args.seed)
     overrides.update(total_steps=str(args.max_steps), episodes="0")

@@ -209,17 +209,23 @@ class _StopFill(Exception):
     """Raised from the fill callback to end `fill` early on a stop request."""
 
 
+def prefer_one_cpu_thread(agent: AgentDQN) -> None:
+    """One torch intra-op thread for an agent on the CPU, unless told otherwise.
+
+    On a busy 2-core CPU, torch's worker threads spin and made training far slower (measured
+    under load: CartPole 108 s vs 5.6 s for 3,000 steps; Nature-CNN batch-32 updates 48 s vs
+    7 s). `torch_threads` in the config (`--set torch_threads=N`) or OMP_NUM_THREADS wins.
+    """
+    if (agent.device.type == "cpu" and getattr(agent.config, "torch_threads", 0) == 0
+            and "OMP_NUM_THREADS" not in os.environ):
+        torch.set_num_threads(1)
+
+
 def _build(config: Config, run_dir: Path, device: str | torch.device | None) -> TrainingSession:
     set_config_seed(config.seed)
     env = make_env(config)
     agent = AgentDQN.from_env(config, env, device)
-    if (agent.device.type == "cpu" and getattr(config, "torch_threads", 0) == 0
-            and "OMP_NUM_THREADS" not in os.environ):
-        # One intra-op thread: on a busy 2-core CPU, torch's worker threads spin and made
-        # training far slower (measured under load: CartPole 108 s vs 5.6 s for 3,000 steps;
-        # Nature-CNN batch-32 updates 48 s vs 7 s). `--set torch_threads=N` or
-        # OMP_NUM_THREADS overrides this choice.
-        torch.set_num_threads(1)
+    prefer_one_cpu_thread(agent)
     try:
         replay_buffer = build_replay_buffer(config, agent.obs_shape, agent.device,
                                             agent.map_env2model)

@@ -142,6 +142,18 @@ def test_a_short_real_pong_run_with_the_seed_preset(capsys, tmp_path):
     assert json.loads((run / "config.json").read_text())["buffer_size"] == 400
     # Pong's first 60 steps finish no episode: the CSV has its header and no rows yet.
     assert _rows(run / "metrics.csv") == []
+    capsys.readouterr()
+
+    # And `palace eval` plays one whole real game with it, recording ALE's own frames.
+    from PIL import Image
+
+    gif = tmp_path / "pong.gif"
+    assert main(["eval", str(run / "last"), "--episodes", "1", "--gif", str(gif)]) == 0
+    out = capsys.readouterr().out
+    score = float(out.split("returns: ")[1].splitlines()[0])
+    assert -21 <= score <= 21 and score == int(score)
+    with Image.open(gif) as image:
+        assert image.size == (160, 210) and image.is_animated
 
 
 def test_ctrl_c_stops_cleanly_after_saving_last(tmp_path):

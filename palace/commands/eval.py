@@ -134,12 +134,13 @@ def run(args: argparse.Namespace) -> int:
     checkpoint, episodes, epsilon, seed, gif = _check(args)
     from dqn.checkpoint import CheckpointError, load_agent
     from dqn.envs import make_env
-    from dqn.training import evaluate
+    from dqn.training import evaluate, prefer_one_cpu_thread
 
     try:
         agent = load_agent(checkpoint, device=args.device)
     except CheckpointError as exc:
         raise PalaceError(str(exc)) from None
+    prefer_one_cpu_thread(agent)
     config = agent.config
     seed = config.seed if seed is None else seed
     render_mode, render = _frame_source(config, gif is not None)

@@ -6,7 +6,7 @@ Every argument is checked before torch is imported, so a typo costs nothing. The
     metrics.png   reward, loss and ε per episode, smoothed with a moving average
     last          the newest checkpoint (rewritten about every 30 s, at the end and on Ctrl-C)
     best          the checkpoint with the best mean return over the last 10 episodes
-    replay.pt     the replay buffer next to `last`, when it is small (see dqn.training)
+    replay-<step>.pt  the replay buffer `last` names, when it is small (see dqn.training)
 """
 
 from __future__ import annotations

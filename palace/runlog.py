@@ -44,11 +44,16 @@ class MetricsLog:
         if keep_episodes is not None and self.path.exists():
             kept = [row for row in _read_rows(self.path) if int(row["episode"]) <= keep_episodes]
         self.wall_offset = float(kept[-1]["wall_time"]) if kept else 0.0
-        self._file = open(self.path, "w", newline="", encoding="utf-8")  # noqa: SIM115
+        # The kept rows go to a temp file that replaces the CSV whole: a crash right here
+        # leaves the old CSV, never a half-written one.
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
+        with open(tmp, "w", newline="", encoding="utf-8") as f:
+            writer = csv.DictWriter(f, fieldnames=FIELDS)
+            writer.writeheader()
+            writer.writerows(kept)
+        os.replace(tmp, self.path)
+        self._file = open(self.path, "a", newline="", encoding="utf-8")  # noqa: SIM115
         self._writer = csv.DictWriter(self._file, fieldnames=FIELDS)
-        self._writer.writeheader()
-        self._writer.writerows(kept)
-        self._file.flush()
 
     def write(self, event: Any, wall_time: float) -> None:
         """Write one `EpisodeEvent`; `wall_time` is seconds since this process started training."""

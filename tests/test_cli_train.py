@@ -186,3 +186,35 @@ def test_ctrl_c_stops_cleanly_after_saving_last(tmp_path):
     assert 0 < agent.step < 1_000_000
     rows = _rows(run / "metrics.csv")
     assert agent.episode == len(rows)
+
+
+def test_moving_average_is_a_box_filter_that_skips_missing_losses():
+    import math
+
+    import numpy as np
+
+    from palace.runlog import moving_average
+
+    assert moving_average([1, 2, 3, 4, 5], 2).tolist() == [1.5, 2.5, 3.5, 4.5]
+    assert moving_average([1, 2, 3], 10).tolist() == [2.0]  # window clipped to the data
+    smooth = moving_average([math.nan, math.nan, 2.0, 4.0], 2)
+    assert math.isnan(smooth[0]) and smooth[1:].tolist() == [2.0, 3.0]
+    assert np.allclose(moving_average(np.arange(100.0), 100), [49.5])
+
+
+def test_metrics_log_drops_rows_the_resumed_checkpoint_never_saw(tmp_path):
+    from dqn.events import EpisodeEvent
+    from palace.runlog import MetricsLog, read_metrics
+
+    path = tmp_path / "metrics.csv"
+    with MetricsLog(path) as log:
+        for episode in range(1, 6):
+            log.write(EpisodeEvent(episode, episode * 10, 1.0 * episode, None, 0.5, episode * 10,
+                                   10), wall_time=float(episode))
+    with MetricsLog(path, keep_episodes=3) as log:  # `last` was saved after episode 3
+        log.write(EpisodeEvent(4, 45, 9.0, 0.25, 0.4, 45, 15), wall_time=2.0)
+    metrics = read_metrics(path)
+    assert metrics["episode"].tolist() == [1, 2, 3, 4]
+    assert metrics["total_reward"].tolist() == [1.0, 2.0, 3.0, 9.0]
+    assert metrics["wall_time"].tolist() == [1.0, 2.0, 3.0, 5.0]  # time goes on from 3 s
+    assert metrics["mean_loss"][-1] == 0.25

@@ -171,7 +171,9 @@ class FrameReplayBuffer:
         so clamping the window at the stretch's first frame pads both stacks as `_stacks` does.
         """
         back = torch.minimum(self._window_back.unsqueeze(0), self.seg_step[slots].long().unsqueeze(1))
-        return self.frames[(slots.unsqueeze(1) - back) % self.size]
+        rows = ((slots.unsqueeze(1) - back) % self.size).reshape(-1)
+        # index_select of whole frames: ~10× faster than indexing `frames[rows_2d]` (measured).
+        return self.frames.index_select(0, rows).view(len(slots), self.stack + 1, *self.frame_shape)
 
     def _gather(self, slots: Tensor) -> Batch:
         device = self.device

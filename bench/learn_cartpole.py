@@ -9,9 +9,11 @@ wall time (training + evaluations) it took to reach the target, or that it did n
     python bench/learn_cartpole.py --seed 3 --set learning_rate=5e-4
     python bench/learn_cartpole.py --preset-only      # the preset exactly as dqn/config.py has it
 
-TUNED holds the values that reach the target. They are not (yet) the preset's own because the
+TUNED holds the values tuned for the target. They are not (yet) the preset's own because the
 engine's tests pin the preset's current buffer_size, train_frequency and epsilon_min; once the
-coordinator moves them into dqn/config.py's CARTPOLE block, TUNED changes nothing.
+coordinator moves them into dqn/config.py's CARTPOLE block, TUNED changes nothing. The preset
+as it is reaches the target too at seed 42 (72,500 steps, 130 s of CPU), with about 3.7× the
+CPU time of TUNED (50,000 steps, 35 s), as it takes a gradient step every env step.
 
 Target (issue 2): within 100,000 env steps and 5 minutes on a 2-core CPU. CleanRL's reference
 DQN reports 488.69 ± 16.11 after 500,000 steps.
@@ -26,8 +28,8 @@ import sys
 import tempfile
 import time
 
-# Measured (2-core CPU, under load; seed: env steps to the target): 42: 50,000; 1: 92,500;
-# 2: 95,000; 3: 62,500. The lever that mattered most was a buffer that keeps the whole run
+# Measured (2-core CPU, load average 2-4; seed: env steps to the target, wall time):
+# 42: 50,000, 36 s; 1: 92,500, 130 s; 2: 95,000, 100 s; 3: 62,500, 41 s. The lever that mattered most was a buffer that keeps the whole run
 # (100k, not 10k: with 10k the greedy return climbed to ~250 and collapsed to ~100), then a
 # gradient step every 4 env steps with a target synced every 1,000 steps (250 updates).
 TUNED: dict[str, str] = {

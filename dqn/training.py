@@ -209,6 +209,15 @@ class _StopFill(Exception):
     """Raised from the fill callback to end `fill` early on a stop request."""
 
 
+def check_device(name: str) -> None:
+    """Refuse a device this machine does not have, in one line (ConfigError), before any work."""
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise ConfigError(f"device {name!r}: this torch ({torch.__version__}) sees no CUDA GPU; "
+                          "use cpu or auto")
+    if name == "mps" and not torch.backends.mps.is_available():
+        raise ConfigError("device 'mps': not available on this machine; use cpu or auto")
+
+
 def prefer_one_cpu_thread(agent: AgentDQN) -> None:
     """One torch intra-op thread for an agent on the CPU, unless told otherwise.
 
@@ -222,6 +231,7 @@ def prefer_one_cpu_thread(agent: AgentDQN) -> None:
 
 
 def _build(config: Config, run_dir: Path, device: str | torch.device | None) -> TrainingSession:
+    check_device(str(device) if device is not None else config.device)
     set_config_seed(config.seed)
     env = make_env(config)
     agent = AgentDQN.from_env(config, env, device)

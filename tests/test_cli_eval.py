@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import os
+import random
 import re
 
 import pytest
@@ -79,11 +79,21 @@ def test_bad_options_are_refused(capsys, checkpoint, extra, words):
     assert words in _refused(capsys, ["eval", str(checkpoint), *extra])
 
 
+def test_a_device_the_machine_lacks_is_refused(capsys, checkpoint):
+    import torch
+
+    argv = ["eval", str(checkpoint), "--episodes", "1", "--device", "cuda"]
+    if torch.cuda.is_available():  # a GPU machine: the same command simply works
+        assert main(argv) == 0
+    else:
+        assert "device 'cuda': this torch" in _refused(capsys, argv)
+
+
 def test_bad_checkpoints_are_refused_in_one_line(capsys, tmp_path, checkpoint):
     missing = tmp_path / "missing.pt"
     assert f"{missing}: no such checkpoint file" in _refused(capsys, ["eval", str(missing)])
     noise = tmp_path / "noise.pt"
-    noise.write_bytes(os.urandom(2048))
+    noise.write_bytes(b"\x00" + random.Random(0).randbytes(2048))
     assert f"{noise}: not a checkpoint" in _refused(capsys, ["eval", str(noise)])
     cut = tmp_path / "cut.pt"
     cut.write_bytes(checkpoint.read_bytes()[:5000])

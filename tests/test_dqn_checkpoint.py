@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import pickle
+import random
 
 import pytest
 import torch
@@ -148,7 +149,7 @@ def good_checkpoint(tmp_path):
 
 def test_random_bytes_are_refused(tmp_path):
     path = tmp_path / "noise.pt"
-    path.write_bytes(os.urandom(4096))
+    path.write_bytes(b"\x00" + random.Random(0).randbytes(4096))
     with pytest.raises(CheckpointError, match="noise.pt: not a"):
         load_checkpoint(path)
 

@@ -133,12 +133,14 @@ def _frame_source(config: object, want_frames: bool) -> tuple[str | None, object
 def run(args: argparse.Namespace) -> int:
     checkpoint, episodes, epsilon, seed, gif = _check(args)
     from dqn.checkpoint import CheckpointError, load_agent
+    from dqn.config import ConfigError
     from dqn.envs import make_env
-    from dqn.training import evaluate, prefer_one_cpu_thread
+    from dqn.training import check_device, evaluate, prefer_one_cpu_thread
 
     try:
+        check_device(args.device)
         agent = load_agent(checkpoint, device=args.device)
-    except CheckpointError as exc:
+    except (CheckpointError, ConfigError) as exc:
         raise PalaceError(str(exc)) from None
     prefer_one_cpu_thread(agent)
     config = agent.config

@@ -223,6 +223,8 @@ def run(args: argparse.Namespace) -> int:
         else:
             session = new_session(config, run_dir)
     except (CheckpointError, ConfigError) as exc:
+        if not plan.resume and not any(run_dir.iterdir()):
+            run_dir.rmdir()  # made by the write check a moment ago; leave nothing behind
         raise PalaceError(str(exc)) from None
     agent = session.agent
     (run_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=2) + "\n",

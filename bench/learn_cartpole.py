@@ -5,15 +5,8 @@ Prints, every `--eval-every` agent steps, the mean ± std return of `--eval-epis
 wall time (training + evaluations) it took to reach the target, or that it did not within
 `--max-steps`. Exit code 0 when the target was reached, 1 when not.
 
-    python bench/learn_cartpole.py                    # the preset + TUNED (below)
+    python bench/learn_cartpole.py                    # the cartpole preset as dqn/config.py has it
     python bench/learn_cartpole.py --seed 3 --set learning_rate=5e-4
-    python bench/learn_cartpole.py --preset-only      # the preset exactly as dqn/config.py has it
-
-TUNED holds the values tuned for the target. They are not (yet) the preset's own because the
-engine's tests pin the preset's current buffer_size, train_frequency and epsilon_min; once the
-coordinator moves them into dqn/config.py's CARTPOLE block, TUNED changes nothing. The preset
-as it is reaches the target too at seed 42 (72,500 steps, 130 s of CPU), with about 3.7× the
-CPU time of TUNED (50,000 steps, 35 s), as it takes a gradient step every env step.
 
 Target (issue 2): within 100,000 env steps and 5 minutes on a 2-core CPU. CleanRL's reference
 DQN reports 488.69 ± 16.11 after 500,000 steps.
@@ -28,14 +21,8 @@ import sys
 import tempfile
 import time
 
-# Measured (2-core CPU, load average 2-4; seed: env steps to the target, wall time):
-# 42: 50,000, 36 s; 1: 92,500, 130 s; 2: 95,000, 100 s; 3: 62,500, 41 s. The lever that mattered most was a buffer that keeps the whole run
-# (100k, not 10k: with 10k the greedy return climbed to ~250 and collapsed to ~100), then a
-# gradient step every 4 env steps with a target synced every 1,000 steps (250 updates).
-TUNED: dict[str, str] = {
-    "buffer_size": "100000", "train_frequency": "4", "learning_rate": "1e-3", "loss": "huber",
-    "max_grad_norm": "10", "target_update_interval": "1000", "epsilon_min": "0.02",
-}
+# Measured with the values now in the preset (2-core CPU, load average 2-4; seed: env steps to
+# the target, wall time): 42: 50,000, 36 s; 1: 92,500, 130 s; 2: 95,000, 100 s; 3: 62,500, 41 s.
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,9 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--target", type=float, default=475.0)
     parser.add_argument("--seed", type=int, default=None, help="default: the preset's seed")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="override one value (after TUNED)")
-    parser.add_argument("--preset-only", action="store_true",
-                        help="do not apply TUNED: the cartpole preset exactly as it is")
+                        help="override one value of the preset")
     args = parser.parse_args(argv)
 
     import torch
@@ -58,8 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     from dqn.events import StepEvent
     from dqn.training import evaluate, new_session
 
-    overrides = {} if args.preset_only else dict(TUNED)
-    overrides.update(pair.split("=", 1) for pair in args.set)
+    overrides = dict(pair.split("=", 1) for pair in args.set)
     if args.seed is not None:
         overrides["seed"] = str(args.seed)
     overrides.update(total_steps=str(args.max_steps), episodes="0")

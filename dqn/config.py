@@ -236,11 +236,14 @@ NATURE = Config(
 # solves the task well within 100k steps (CleanRL: ε over 250k steps, learning_starts 10k).
 CARTPOLE = Config(
     preset="cartpole", env_id="CartPole-v1", pipeline="vector", reduce_actions=False,
-    network="mlp", mlp_hidden=(120, 84), replay="uniform", buffer_size=10_000, batch_size=128,
-    torch_threads=1, fill_percent=0.0, learning_starts=1_000, train_frequency=1, gamma=0.99, optimizer="adam",
-    learning_rate=2.5e-4, loss="mse", max_grad_norm=0.0, target_update_interval=500,
+    # Tuned with bench/learn_cartpole.py to pass 475 within 100k steps: a buffer that keeps the
+    # whole run (with 10k the greedy return climbed to ~250, then collapsed), an update every 4
+    # steps with the target synced every 1,000 (250 updates), Adam 1e-3 and Huber.
+    network="mlp", mlp_hidden=(120, 84), replay="uniform", buffer_size=100_000, batch_size=128,
+    torch_threads=1, fill_percent=0.0, learning_starts=1_000, train_frequency=4, gamma=0.99, optimizer="adam",
+    learning_rate=1e-3, loss="huber", max_grad_norm=10.0, target_update_interval=1_000,
     target_update_unit="steps", tau=1.0, joined_done=False, epsilon_schedule="linear",
-    epsilon_start=1.0, epsilon_min=0.05, epsilon_decay_steps=10_000, episodes=0,
+    epsilon_start=1.0, epsilon_min=0.02, epsilon_decay_steps=10_000, episodes=0,
     total_steps=100_000, checkpoint_min_episodes=20, log_interval=20,
 )
 

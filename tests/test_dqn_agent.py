@@ -114,7 +114,7 @@ def test_target_sync_in_episodes():
 
 
 def test_target_sync_in_steps():
-    config, env, agent, buffer = cartpole(target_update_interval="25")
+    config, env, agent, buffer = cartpole(target_update_interval="25", train_frequency="1")
     synced = [params_equal(agent.q_online, agent.q_target)
               for event in agent.train(env, buffer, steps=60) if isinstance(event, StepEvent)]
     # Equal until the first update (a batch of 16 is in the buffer at step 16), then only at
@@ -132,7 +132,7 @@ def test_train_honours_learning_starts_and_train_frequency():
 
 
 def test_linear_epsilon_per_step_and_exponential_per_episode():
-    config, env, agent, buffer = cartpole(epsilon_decay_steps="100")
+    config, env, agent, buffer = cartpole(epsilon_decay_steps="100", epsilon_min="0.05")
     epsilons = [e.epsilon for e in agent.train(env, buffer, steps=30) if isinstance(e, StepEvent)]
     assert epsilons[0] == 1.0 and epsilons[10] == pytest.approx(1.0 - 10 * 0.95 / 100)
     assert agent.epsilon == pytest.approx(1.0 - 30 * 0.95 / 100)

@@ -173,8 +173,8 @@ def test_build_replay_buffer_follows_the_config():
     assert isinstance(uniform, ReplayBuffer) and uniform.states.dtype == torch.uint8
     binary = build_replay_buffer(seed.with_overrides({"buffer_size": "10", "replay": "binary"}), SHAPE)
     assert isinstance(binary, BinaryReplayBuffer) and binary.batch_size == 128
-    vector = build_replay_buffer(get_preset("cartpole"), (4,))
-    assert vector.states.dtype == torch.float32 and vector.size == 10_000
+    vector = build_replay_buffer(get_preset("cartpole").with_overrides({"buffer_size": "500"}), (4,))
+    assert vector.states.dtype == torch.float32 and vector.size == 500
     frames = build_replay_buffer(get_preset("nature").with_overrides({"buffer_size": "10", "replay": "frames"}), SHAPE)
     assert type(frames).__name__ == "FrameReplayBuffer" and frames.batch_size == 32
     with pytest.raises(ValueError, match="frames"):

@@ -26,7 +26,8 @@ def record(config, steps, fill_percent=0.0):
 def test_cartpole_first_1000_steps_repeat_exactly():
     torch.set_num_threads(1)
     config = get_preset("cartpole").with_overrides({"learning_starts": "100", "batch_size": "16",
-                                                    "mlp_hidden": "32", "epsilon_decay_steps": "1000"})
+                                                    "mlp_hidden": "32", "epsilon_decay_steps": "1000",
+                                                    "train_frequency": "1"})
     first, weights_a = record(config, 1000)
     second, weights_b = record(config, 1000)
     assert len(first) == 1000 and sum(loss is not None for _, _, loss, _ in first) == 900

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from test_app_support import tiny_palace
+from test_app_support import settle, tiny_palace
 from textual.command import CommandList
 
 from palace.app import PalaceApp
@@ -18,11 +18,6 @@ def app(tmp_path) -> PalaceApp:
     return PalaceApp(tiny_palace(tmp_path))
 
 
-async def settle(app: PalaceApp, pilot) -> None:
-    await app.workers.wait_for_complete()
-    await pilot.pause()
-    await app.workers.wait_for_complete()
-    await pilot.pause()
 
 
 async def test_help_lists_every_key_of_the_screen_and_its_rows_press_them(app):

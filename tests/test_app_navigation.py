@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from test_app_support import tiny_palace
+from test_app_support import settle, tiny_palace
 from textual.widgets import OptionList
 
 from palace.app import PalaceApp
@@ -18,12 +18,6 @@ def app(tmp_path) -> PalaceApp:
     return PalaceApp(tiny_palace(tmp_path))
 
 
-async def settle(app: PalaceApp, pilot) -> None:
-    """Let workers (progress, live source, demos) finish and their results be drawn."""
-    await app.workers.wait_for_complete()
-    await pilot.pause()
-    await app.workers.wait_for_complete()
-    await pilot.pause()
 
 
 async def test_map_shows_the_five_rooms_in_route_order_with_their_progress(app):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from test_app_support import tiny_palace
+from test_app_support import settle, tiny_palace
 
 from palace.app import PalaceApp
 from palace.screens.map import MapScreen, RoomBox
@@ -14,11 +14,6 @@ def app(tmp_path) -> PalaceApp:
     return PalaceApp(tiny_palace(tmp_path))
 
 
-async def settle(app: PalaceApp, pilot) -> None:
-    await app.workers.wait_for_complete()
-    await pilot.pause()
-    await app.workers.wait_for_complete()
-    await pilot.pause()
 
 
 async def test_missing_screens_give_a_notice_not_a_crash(app, monkeypatch):

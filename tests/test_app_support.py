@@ -137,3 +137,11 @@ def test_the_tiny_palace_loads_with_five_rooms_of_two_cards(tmp_path):
     assert [room.number for room in palace.rooms] == [1, 2, 3, 4, 5]
     assert all(len(room.cards) == 2 for room in palace.rooms)
     assert palace.card("drawing-table.first").demo == f"{DEMO_MODULE}:epsilon_demo"
+
+
+async def settle(app, pilot) -> None:
+    """Let workers (progress, live source, demos) finish and their results be drawn."""
+    await app.workers.wait_for_complete()
+    await pilot.pause()
+    await app.workers.wait_for_complete()
+    await pilot.pause()

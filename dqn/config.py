@@ -144,40 +144,52 @@ def _type_of(f: dataclasses.Field) -> Any:
     return _HINTS[f.name]
 
 
+def parse_scalar(kind: type, raw: Any) -> Any:
+    """Text (or a JSON value) read as a bool, int, float or str; ValueError when it is none.
+
+    "1e-4", "0.99", "50_000", "true"/"no" are all read; an int must be whole ("3.0" is 3, "3.5"
+    is refused); non-finite numbers are refused. Demo parameters are read the same way.
+    """
+    if kind is bool:
+        if isinstance(raw, bool):
+            return raw
+        text = str(raw).strip().lower()
+        if text in ("1", "true", "yes", "on"):
+            return True
+        if text in ("0", "false", "no", "off"):
+            return False
+        raise ValueError(f"{raw!r} is not a yes/no value")
+    if kind in (int, float):
+        if isinstance(raw, bool):
+            raise ValueError(f"{raw!r} is not a number")
+        if kind is int and isinstance(raw, int):
+            return raw
+        what = "a whole number" if kind is int else "a number"
+        try:
+            value = float(str(raw).strip().replace("_", "")) if not isinstance(raw, int | float) else float(raw)
+        except ValueError:
+            raise ValueError(f"{raw!r} is not {what}") from None
+        if not math.isfinite(value):
+            raise ValueError(f"{raw!r} is not a finite number")
+        if kind is int:
+            if value != int(value):
+                raise ValueError(f"{raw!r} is not a whole number")
+            return int(value)
+        return value
+    if kind is str:
+        if not isinstance(raw, str):
+            raise ValueError(f"{raw!r} is not text")
+        return raw.strip()
+    raise TypeError(f"parse_scalar: {kind!r} is not bool, int, float or str")
+
+
 def _parse(f: dataclasses.Field, raw: Any) -> Any:
     """Convert text (or JSON values) to the field's type; ConfigError names the key."""
     kind = _type_of(f)
     name = f.name
     try:
-        if kind is bool:
-            if isinstance(raw, bool):
-                return raw
-            text = str(raw).strip().lower()
-            if text in ("1", "true", "yes", "on"):
-                return True
-            if text in ("0", "false", "no", "off"):
-                return False
-            raise ValueError
-        if kind is int:
-            if isinstance(raw, bool):
-                raise ValueError
-            if isinstance(raw, int):
-                return raw
-            value = float(str(raw).replace("_", "")) if not isinstance(raw, float) else raw
-            if not math.isfinite(value) or value != int(value):
-                raise ValueError
-            return int(value)
-        if kind is float:
-            if isinstance(raw, bool):
-                raise ValueError
-            value = float(str(raw).replace("_", "")) if not isinstance(raw, int | float) else float(raw)
-            if not math.isfinite(value):
-                raise ValueError
-            return value
-        if kind is str:
-            if not isinstance(raw, str):
-                raise ValueError
-            return raw.strip()
+        if kind in (bool, int, float, str):
+            return parse_scalar(kind, raw)
         if typing.get_origin(kind) is tuple:
             items = raw.split(",") if isinstance(raw, str) else list(raw)
             return tuple(int(str(x).strip()) for x in items if str(x).strip())

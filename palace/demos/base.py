@@ -78,36 +78,12 @@ class Param:
         return value
 
     def _coerce(self, raw: Any) -> Any:
-        if self.type is bool:
-            if isinstance(raw, bool):
-                return raw
-            text = str(raw).strip().lower()
-            if text in ("1", "true", "yes", "on"):
-                return True
-            if text in ("0", "false", "no", "off"):
-                return False
-            raise DemoParamError(f"{self.name} = {raw!r} is not a yes/no value")
-        if self.type is int:
-            if isinstance(raw, bool):
-                raise DemoParamError(f"{self.name} = {raw!r} is not a whole number")
-            if isinstance(raw, int):
-                return raw
-            try:
-                as_float = float(str(raw).strip().replace("_", ""))
-            except ValueError:
-                raise DemoParamError(f"{self.name} = {raw!r} is not a whole number") from None
-            if not as_float.is_integer():
-                raise DemoParamError(f"{self.name} = {raw!r} is not a whole number")
-            return int(as_float)
-        if self.type is float:
-            try:
-                value = float(str(raw).strip().replace("_", "")) if not isinstance(raw, float) else raw
-            except ValueError:
-                raise DemoParamError(f"{self.name} = {raw!r} is not a number") from None
-            if value != value or value in (float("inf"), float("-inf")):
-                raise DemoParamError(f"{self.name} = {raw!r} is not a finite number")
-            return value
-        return str(raw)
+        from dqn.config import parse_scalar  # the one reader of typed text, shared with --set
+
+        try:
+            return parse_scalar(self.type, raw)
+        except ValueError as exc:
+            raise DemoParamError(f"{self.name} = {exc}") from None
 
 
 def _fmt(x: float) -> str:

@@ -3,6 +3,7 @@
     python bench/train_sps.py                      # 20,000 steps each, chunks of 2,000, 1 thread
     python bench/train_sps.py --steps 6000 --chunk 1000 --threads 2
     python bench/train_sps.py --only ours --preset seed --steps 3000
+    python bench/train_sps.py --steps 2000 --chunk 2000 --updates 200   # + one update, in isolation
 
 Both learners train on PongNoFrameskip-v4 on the CPU with the same hyperparameters: replay
 buffer 10,000, batch 32, learning starts after 2,000 steps, one update every 4 steps, target
@@ -70,6 +71,7 @@ def ours_stepper(preset: str, steps: int, seed: int, threads: int,
             if agent.step - before >= n:
                 break
 
+    run.update = lambda: agent._train_q_online(buffer)  # type: ignore[attr-defined]
     label = (f"ours ({preset} preset, replay={config.replay}, buffer {config.buffer_size:,}, "
              f"batch {config.batch_size}, train every {config.train_frequency})")
     return run, label
@@ -105,7 +107,30 @@ def sb3_stepper(steps: int, seed: int) -> tuple[Callable[[int], None], str]:
     def run(n: int) -> None:
         model.learn(total_timesteps=n, reset_num_timesteps=False)
 
+    def update() -> None:
+        model.policy.set_training_mode(True)
+        model.train(gradient_steps=1, batch_size=s["batch_size"])
+
+    run.update = update  # type: ignore[attr-defined]
     return run, "SB3 DQN(CnnPolicy) " + _version("stable_baselines3")
+
+
+def time_updates(learners: dict[str, tuple[Callable[[int], None], str]], updates: int) -> None:
+    """Median wall and mean CPU milliseconds of one gradient update, in alternating blocks of 10."""
+    wall: dict[str, list[float]] = {name: [] for name in learners}
+    cpu: dict[str, float] = dict.fromkeys(learners, 0.0)
+    for _ in range(max(1, updates // 10)):
+        for name, (run, _) in learners.items():
+            update = run.update  # type: ignore[attr-defined]
+            cpu_start = time.process_time()
+            for _ in range(10):
+                start = time.perf_counter()
+                update()
+                wall[name].append(time.perf_counter() - start)
+            cpu[name] += time.process_time() - cpu_start
+    for name in learners:
+        print(f"{name}: one update (batch sample + gradient step) {statistics.median(wall[name]) * 1e3:.1f} ms "
+              f"median wall, {cpu[name] / len(wall[name]) * 1e3:.1f} ms CPU")
 
 
 def _version(module: str) -> str:
@@ -122,6 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--preset", default="nature", help="our preset (seed: no SB3 twin)")
     parser.add_argument("--only", choices=("ours", "sb3"), help="time one learner only")
+    parser.add_argument("--updates", type=int, default=0,
+                        help="then time this many single gradient updates of each, in isolation "
+                        "(sample + Bellman update + optimizer step; no env, no acting)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override one of our config values (repeatable)")
     args = parser.parse_args(argv)
@@ -177,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ratio ours/SB3: {totals['ours'] / totals['sb3']:.2f}x "
               f"(median of per-chunk ratios {statistics.median(per_chunk):.2f}x; "
               f"per CPU second {cpu_ratio:.2f}x)")
+    if args.updates > 0:
+        time_updates(learners, args.updates)
     print(f"load average {os.getloadavg()[0]:.1f} at the end")
     return 0
 

@@ -16,12 +16,12 @@ import asyncio
 import time
 
 
-async def measure(seconds: float, size: tuple[int, int], speed: float) -> None:
+async def measure(seconds: float, size: tuple[int, int], speed: float, draw_fps: int) -> None:
     from textual.app import App
 
     from palace.screens.play import PlayScreen
 
-    screen = PlayScreen(seed=0, speed=speed)
+    screen = PlayScreen(seed=0, speed=speed, draw_fps=draw_fps)
 
     class Bench(App):
         def on_mount(self) -> None:
@@ -57,9 +57,10 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--size", default="100x32", help="terminal COLSxROWS")
     parser.add_argument("--speed", type=float, default=1.0)
+    parser.add_argument("--draw-fps", type=int, default=32, help="the screen's drawing rate")
     args = parser.parse_args()
     cols, rows = (int(v) for v in args.size.lower().split("x"))
-    asyncio.run(measure(args.seconds, (cols, rows), args.speed))
+    asyncio.run(measure(args.seconds, (cols, rows), args.speed, args.draw_fps))
 
 
 if __name__ == "__main__":

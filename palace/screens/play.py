@@ -44,7 +44,7 @@ class PlayScreen(Screen):
 
     def __init__(self, mode: str = "play", checkpoint: str | None = None, epsilon: float = 0.05,
                  speed: float = 1.0, seed: int | None = None, max_frames: int | None = None,
-                 draw_fps: int = 30) -> None:
+                 draw_fps: int = 32) -> None:
         super().__init__()
         self.mode = mode
         self.checkpoint = checkpoint
@@ -116,8 +116,11 @@ class PlayScreen(Screen):
             delay = next_time - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            else:
-                next_time = time.monotonic()  # running late: do not try to catch up in a burst
+            elif delay < -0.25:
+                # A long stall (the UI was busy): start afresh rather than race through the
+                # missed frames. Shorter lateness is made up over the next frames, so the game
+                # keeps its pace on average.
+                next_time = time.monotonic()
 
     def _build_session(self) -> Any:
         from palace.pong import PongSession, load_pong_agent

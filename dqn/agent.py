@@ -285,8 +285,14 @@ class AgentDQN:
                                self.epsilon, self.frames, length)
 
     def run(self, env: gym.Env, episodes: int = 10, epsilon: float = 0.0,
-            seed: int | None = None) -> list[float]:
-        """Play `episodes` episodes with ε-greedy actions (no learning); returns their returns."""
+            seed: int | None = None, coin: random.Random | None = None,
+            watch_first: Callable[[gym.Env], None] | None = None) -> list[float]:
+        """Play `episodes` episodes with ε-greedy actions (no learning); returns their returns.
+
+        `coin` draws the ε coin flips (default: the agent's own generator, as in training);
+        `watch_first(env)` is called after the reset and after every step of the first
+        episode (to record its frames).
+        """
         returns: list[float] = []
         for index in range(episodes):
             if index == 0 and seed is not None:
@@ -294,11 +300,21 @@ class AgentDQN:
                 env.action_space.seed(seed)
             else:
                 state, _ = env.reset()
+            watch = watch_first if index == 0 else None
+            if watch:
+                watch(env)
             total = 0.0
             while True:
-                action = self.select_action(env, epsilon, state)
+                if coin is None:
+                    action = self.select_action(env, epsilon, state)
+                elif coin.random() < epsilon:
+                    action = self.map_env_action(int(env.action_space.sample()))
+                else:
+                    action = self.select_action(env, 0.0, state)
                 state, reward, terminated, truncated, _ = env.step(action)
                 total += float(reward)
+                if watch:
+                    watch(env)
                 if terminated or truncated:
                     break
             returns.append(total)

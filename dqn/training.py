@@ -311,29 +311,11 @@ def evaluate(agent: AgentDQN, env: gym.Env, episodes: int = 10, epsilon: float =
     so evaluating never shifts the agent's training random stream.
     """
     render = render or (lambda e: e.render())
-    returns: list[float] = []
     frames: list[np.ndarray] = []
-    coin = random.Random(seed)
-    for index in range(episodes):
-        if index == 0 and seed is not None:
-            state, _ = env.reset(seed=seed)
-            env.action_space.seed(seed)
-        else:
-            state, _ = env.reset()
-        keep = record and index == 0
-        if keep:
-            frames.append(np.asarray(render(env)))
-        total = 0.0
-        while True:
-            if coin.random() < epsilon:
-                action = agent.map_env_action(int(env.action_space.sample()))
-            else:
-                action = agent.select_action(env, 0.0, state)
-            state, reward, terminated, truncated, _ = env.step(action)
-            total += float(reward)
-            if keep:
-                frames.append(np.asarray(render(env)))
-            if terminated or truncated:
-                break
-        returns.append(total)
+
+    def keep(e: gym.Env) -> None:
+        frames.append(np.asarray(render(e)))
+
+    returns = agent.run(env, episodes, epsilon, seed=seed, coin=random.Random(seed),
+                        watch_first=keep if record else None)
     return EvalResult(returns, frames)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 from collections.abc import Iterable
+from typing import Any
 
 from rich.console import Console, Group, RenderableType
 from rich.markdown import Markdown
@@ -87,6 +88,14 @@ def _series(block: Series, width: int) -> RenderableType:
     plot.clear_figure()
     plot.plotsize(width, PLOT_HEIGHT)
     plot.theme("clear")
+    draw_series(plot, block)
+    chart = plot.build()
+    plot.clear_figure()
+    return RichText.from_ansi(chart)
+
+
+def draw_series(plot: Any, block: Series) -> None:
+    """Draw a Series on a plotext figure: the `plotext` module here, a PlotextPlot's `plt` in the TUI."""
     for name, values in block.lines.items():
         plot.plot(list(block.x), list(values), label=name, marker="braille")
     middle = (min(block.x) + max(block.x)) / 2 if block.x else 0.0
@@ -101,9 +110,6 @@ def _series(block: Series, width: int) -> RenderableType:
         plot.xlabel(block.x_label)
     if block.y_label:
         plot.ylabel(block.y_label)
-    chart = plot.build()
-    plot.clear_figure()
-    return RichText.from_ansi(chart)
 
 
 def _top(block: Series) -> float:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from textual_plotext import PlotextPlot
 
 from palace.demos.blocks import Series
+from palace.render import draw_series
 
 
 class SeriesPlot(PlotextPlot):
@@ -25,21 +26,6 @@ class SeriesPlot(PlotextPlot):
         super().on_mount()
         plt = self.plt
         plt.clear_figure()
-        series = self.series
-        for label, ys in series.lines.items():
-            plt.plot(list(series.x), list(ys), label=label, marker="braille")
-        for x, label in series.marks:
-            plt.vline(x)
-            plt.text(label, x=x, y=_top(series))
-        if series.title:
-            plt.title(series.title)
-        if series.x_label:
-            plt.xlabel(series.x_label)
-        if series.y_label:
-            plt.ylabel(series.y_label)
+        draw_series(plt, self.series)
         self.refresh()
 
-
-def _top(series: Series) -> float:
-    values = [y for ys in series.lines.values() for y in ys]
-    return max(values) if values else 0.0

@@ -14,6 +14,7 @@ import sys
 from collections.abc import Iterator
 from typing import TYPE_CHECKING, Any
 
+from textual import events
 from textual.app import App
 from textual.binding import Binding
 from textual.screen import Screen
@@ -119,6 +120,19 @@ class PalaceApp(App):
             self.notify(f"{label} could not open: {exc}", title=label, severity="error")
             return
         self.push_screen(screen)
+
+    # The palace is laid out for 80×24; below that, say so once (then again if it shrinks back).
+    MIN_SIZE = (80, 24)
+    _warned_small = False
+
+    def on_resize(self, event: events.Resize) -> None:
+        width, height = event.size
+        small = width < self.MIN_SIZE[0] or height < self.MIN_SIZE[1]
+        if small and not self._warned_small:
+            self.notify(f"The terminal is {width}×{height}: the palace needs at least "
+                        f"{self.MIN_SIZE[0]}×{self.MIN_SIZE[1]}, enlarge the window.",
+                        title="Terminal too small", severity="warning", timeout=8)
+        self._warned_small = small
 
     def action_help(self) -> None:
         from palace.screens.help import HelpScreen

@@ -116,3 +116,11 @@ async def test_the_map_recounts_progress_when_the_learner_comes_back(app):
         first = min(app.screen.query(RoomBox), key=lambda b: b.room.number)
         assert str(first.query_one(".progress").render()).startswith("due ")
         assert "new 1" in str(first.query_one(".progress").render())
+
+
+async def test_a_terminal_below_80x24_gets_a_one_line_notice(app):
+    async with app.run_test(size=(60, 16), notifications=True) as pilot:
+        await settle(app, pilot)
+        messages = [n.message for n in app._notifications]
+        assert any("60×16" in m and "80×24" in m for m in messages)
+        assert all("\n" not in m for m in messages)

@@ -48,31 +48,11 @@ def time_conversion(frames: list[np.ndarray], cols: int, rows: int) -> list[floa
     return times
 
 
-async def time_widget(frames: list[np.ndarray], size: tuple[int, int]) -> list[float]:
-    from textual.app import App, ComposeResult
+async def time_widget(frames: list[np.ndarray], size: tuple[int, int], paint: bool = False) -> list[float]:
+    """ms per FrameView.update() in a headless app of `size`.
 
-    from palace.widgets.frame import FrameView
-
-    class Bench(App):
-        def compose(self) -> ComposeResult:
-            yield FrameView(frames[0], pixel_aspect=1.75)
-
-    app = Bench()
-    times = []
-    async with app.run_test(size=size) as pilot:
-        view = app.query_one(FrameView)
-        await pilot.pause()
-        for frame in frames:
-            start = time.perf_counter()
-            view.update(frame)
-            times.append((time.perf_counter() - start) * 1000)
-    return times
-
-
-async def time_painted(frames: list[np.ndarray], size: tuple[int, int]) -> list[float]:
-    """update() plus turning every line of the widget into the ANSI text a terminal receives.
-
-    That is a full repaint (an upper bound: the compositor only re-renders changed rows).
+    With `paint`, also turn every line of the widget into the ANSI text a terminal receives:
+    a full repaint (an upper bound: the compositor only re-renders changed rows).
     """
     from textual.app import App, ComposeResult
 
@@ -91,8 +71,9 @@ async def time_painted(frames: list[np.ndarray], size: tuple[int, int]) -> list[
         for frame in frames:
             start = time.perf_counter()
             view.update(frame)
-            for y in range(view.size.height):
-                view.render_line(y).render(console)
+            if paint:
+                for y in range(view.size.height):
+                    view.render_line(y).render(console)
             times.append((time.perf_counter() - start) * 1000)
     return times
 
@@ -113,7 +94,7 @@ def main() -> None:
     report("to_rows at full size 160x105 cells", time_conversion(frames, 160, 105))
     report("FrameView.update in a 100x32 terminal", asyncio.run(time_widget(frames, (100, 32))))
     report("FrameView.update in a 200x60 terminal", asyncio.run(time_widget(frames, (200, 60))))
-    report("update + every line to ANSI, 100x32", asyncio.run(time_painted(frames, (100, 32))))
+    report("update + every line to ANSI, 100x32", asyncio.run(time_widget(frames, (100, 32), paint=True)))
     print("target: <= 3 ms per frame (conversion); the game needs 30+ painted frames/s")
 
 

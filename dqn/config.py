@@ -104,13 +104,7 @@ class Config:
     # ---- construction helpers ----
     def with_overrides(self, overrides: dict[str, Any]) -> Config:
         """A copy with some fields replaced; values may be text ("0.95", "true", "64,64")."""
-        known = {f.name: f for f in dataclasses.fields(self)}
-        changes: dict[str, Any] = {}
-        for key, raw in overrides.items():
-            if key not in known:
-                raise ConfigError(f"unknown config key {key!r}; known keys: {', '.join(known)}")
-            changes[key] = _parse(known[key], raw)
-        return dataclasses.replace(self, **changes)
+        return dataclasses.replace(self, **_parse_known(overrides, list_known=True))
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready values (tuples become lists)."""
@@ -121,13 +115,7 @@ class Config:
         """Rebuild from `to_dict` output; unknown keys or wrong types raise ConfigError."""
         if not isinstance(data, dict):
             raise ConfigError(f"config must be a mapping, got {type(data).__name__}")
-        known = {f.name: f for f in dataclasses.fields(cls)}
-        values: dict[str, Any] = {}
-        for key, raw in data.items():
-            if key not in known:
-                raise ConfigError(f"unknown config key {key!r}")
-            values[key] = _parse(known[key], raw)
-        return cls(**values)
+        return cls(**_parse_known(data, list_known=False))
 
     @classmethod
     def help_lines(cls) -> list[tuple[str, str]]:
@@ -181,6 +169,18 @@ def parse_scalar(kind: type, raw: Any) -> Any:
             raise ValueError(f"{raw!r} is not text")
         return raw.strip()
     raise TypeError(f"parse_scalar: {kind!r} is not bool, int, float or str")
+
+
+def _parse_known(data: dict[str, Any], list_known: bool) -> dict[str, Any]:
+    """Each value read as its field's type; an unknown key raises ConfigError naming it."""
+    known = {f.name: f for f in dataclasses.fields(Config)}
+    values: dict[str, Any] = {}
+    for key, raw in data.items():
+        if key not in known:
+            more = f"; known keys: {', '.join(known)}" if list_known else ""
+            raise ConfigError(f"unknown config key {key!r}{more}")
+        values[key] = _parse(known[key], raw)
+    return values
 
 
 def _parse(f: dataclasses.Field, raw: Any) -> Any:

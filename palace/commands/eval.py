@@ -7,6 +7,7 @@ import math
 import os
 from pathlib import Path
 
+from palace.commands.values import whole_number
 from palace.errors import PalaceError
 
 HELP = "evaluate a checkpoint: mean ± std return over N episodes, optionally a GIF of one"
@@ -37,12 +38,7 @@ def _check(args: argparse.Namespace) -> tuple[Path, int, float, int | None, Path
         hint = " (did you mean " + str(checkpoint / "last") + "?)" if (
             checkpoint / "last").is_file() else ""
         raise PalaceError(f"{checkpoint}: is a folder, not a checkpoint file{hint}")
-    try:
-        episodes = int(args.episodes)
-    except ValueError:
-        raise PalaceError(f"--episodes: expected a whole number, got {args.episodes!r}") from None
-    if episodes < 1:
-        raise PalaceError(f"--episodes: must be at least 1, got {episodes}")
+    episodes = whole_number("--episodes", args.episodes, minimum=1)
     try:
         epsilon = float(args.epsilon)
     except ValueError:
@@ -51,12 +47,7 @@ def _check(args: argparse.Namespace) -> tuple[Path, int, float, int | None, Path
         raise PalaceError(f"--epsilon: must be in 0..1, got {args.epsilon}")
     seed = None
     if args.seed is not None:
-        try:
-            seed = int(args.seed)
-        except ValueError:
-            raise PalaceError(f"--seed: expected a whole number, got {args.seed!r}") from None
-        if seed < 0:
-            raise PalaceError(f"--seed: must be 0 or more, got {seed}")
+        seed = whole_number("--seed", args.seed, minimum=0)
     gif = None
     if args.gif is not None:
         gif = Path(args.gif)

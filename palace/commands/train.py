@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from palace.commands.values import whole_number
 from palace.errors import PalaceError
 
 if TYPE_CHECKING:
@@ -82,13 +83,7 @@ class TrainPlan:
 
 
 def _positive_int(flag: str, text: str) -> int:
-    try:
-        value = int(str(text).replace("_", ""))
-    except ValueError:
-        raise PalaceError(f"{flag}: expected a whole number, got {text!r}") from None
-    if value <= 0:
-        raise PalaceError(f"{flag}: must be at least 1, got {value}")
-    return value
+    return whole_number(flag, text, minimum=1)
 
 
 def _parse_overrides(pairs: list[str]) -> dict[str, str]:

@@ -46,9 +46,19 @@ def test_room_snapshot(app, snap_compare):
 
 def test_card_snapshot_with_live_code(app, snap_compare):
     async def open_card(pilot) -> None:
+        from palace.widgets.code_view import CodeView
+
         pilot.app.open_card("stone.first")
-        await _settle(pilot)
+        # The live source arrives from a thread: scroll only once every code view holds it,
+        # then let the scroll finish, so the picture never catches a half-laid-out card.
+        for _ in range(200):
+            await _settle(pilot)
+            views = pilot.app.screen.query(CodeView)
+            if views and all(v.source is not None for v in views):
+                break
         await pilot.press("end")  # scroll to the live code and the prompts
+        await _settle(pilot)
+        await pilot.wait_for_scheduled_animations()
         await _settle(pilot)
 
     assert snap_compare(app, terminal_size=(100, 32), run_before=open_card)

@@ -1,7 +1,8 @@
 """Training steps per second: the project's `nature` trainer against Stable-Baselines3's DQN.
 
-    python bench/train_sps.py                      # 20,000 steps each, chunks of 2,000, 1 thread
-    python bench/train_sps.py --steps 6000 --chunk 1000 --threads 2
+    python bench/train_sps.py                      # 20,000 steps each, chunks of 2,000
+    python bench/train_sps.py --with-serial        # + our one-thread loop, in the same run
+    python bench/train_sps.py --sb3-threads 0 --set overlap=false   # one SB3, our serial loop
     python bench/train_sps.py --only ours --preset seed --steps 3000
     python bench/train_sps.py --steps 2000 --chunk 2000 --updates 200   # + one update, in isolation
 
@@ -18,7 +19,15 @@ Fairness on a busy machine: the two run in the same process, alternately, in chu
 `--chunk` steps (ours 2,000 steps, SB3 2,000 steps, ours the next 2,000, ...), each learner
 continuing where its last chunk stopped. Only wall time inside the chunks is counted. The ratio
 is printed from the totals and as the median of the per-chunk ratios (robust to a load spike in
-one chunk). Torch thread settings are set once, for both, and printed.
+one chunk).
+
+Threads: SB3 runs twice by default, as two learners in the same alternation: on one torch
+intra-op thread (`sb3-1t`) and on torch's default, one per core (`sb3-2t` here); each setting
+is applied before each of its chunks (`--sb3-threads` picks others). Ours runs the nature
+preset's own setting: one intra-op thread, and (overlap) its gradient step on a second Python
+thread while the next 4 steps are played, so it too uses both cores. `--threads N` sets our
+intra-op threads instead; `--with-serial` adds our one-thread loop (`ours-serial`). The ratio
+of every ours/SB3 pair is printed.
 
 Ours is timed as `AgentDQN.train` (acting, storing, learning, target sync, ε, events): the same
 loop `palace train` runs, without the checkpoint writes (SB3's `learn` writes none either).
@@ -43,16 +52,17 @@ SHARED = {
 ENV_ID = "PongNoFrameskip-v4"
 
 
-def ours_stepper(preset: str, steps: int, seed: int, threads: int,
+def ours_stepper(preset: str, steps: int, seed: int,
                  overrides: dict[str, str]) -> tuple[Callable[[int], None], str]:
     """A function that trains our agent `n` more steps (one generator, never restarted)."""
     import tempfile
 
+    import torch
+
     from dqn.config import get_preset
     from dqn.training import new_session
 
-    values: dict[str, Any] = {"total_steps": steps, "episodes": 0, "seed": seed, "device": "cpu",
-                              "torch_threads": threads}
+    values: dict[str, Any] = {"total_steps": steps, "episodes": 0, "seed": seed, "device": "cpu"}
     if preset == "nature":
         values.update(SHARED)
     values.update(overrides)
@@ -72,6 +82,8 @@ def ours_stepper(preset: str, steps: int, seed: int, threads: int,
                 break
 
     run.update = lambda: agent._train_q_online(buffer)  # type: ignore[attr-defined]
+    run.threads = config.torch_threads or torch.get_num_threads()  # type: ignore[attr-defined]
+    run.note = ", gradient step on a second thread (overlap)" if config.overlap else ""  # type: ignore[attr-defined]
     label = (f"ours ({preset} preset, replay={config.replay}, buffer {config.buffer_size:,}, "
              f"batch {config.batch_size}, train every {config.train_frequency})")
     return run, label
@@ -115,12 +127,16 @@ def sb3_stepper(steps: int, seed: int) -> tuple[Callable[[int], None], str]:
     return run, "SB3 DQN(CnnPolicy) " + _version("stable_baselines3")
 
 
-def time_updates(learners: dict[str, tuple[Callable[[int], None], str]], updates: int) -> None:
+def time_updates(learners: dict[str, tuple[Callable[[int], None], str]], threads: dict[str, int],
+                 updates: int) -> None:
     """Median wall and mean CPU milliseconds of one gradient update, in alternating blocks of 10."""
+    import torch
+
     wall: dict[str, list[float]] = {name: [] for name in learners}
     cpu: dict[str, float] = dict.fromkeys(learners, 0.0)
     for _ in range(max(1, updates // 10)):
         for name, (run, _) in learners.items():
+            torch.set_num_threads(threads[name])
             update = run.update  # type: ignore[attr-defined]
             cpu_start = time.process_time()
             for _ in range(10):
@@ -141,7 +157,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20_000, help="agent steps per learner")
     parser.add_argument("--chunk", type=int, default=2_000, help="steps per alternation")
-    parser.add_argument("--threads", type=int, default=1, help="torch.set_num_threads for both")
+    parser.add_argument("--threads", type=int, default=0,
+                        help="our torch intra-op threads (0 = the preset's torch_threads)")
+    parser.add_argument("--sb3-threads", default="1,0",
+                        help="SB3's torch intra-op threads, one SB3 learner per comma-separated "
+                        "value (0 = torch's default, one per core)")
+    parser.add_argument("--with-serial", action="store_true",
+                        help="also time our one-thread loop (overlap=false) in the same run")
     parser.add_argument("--interop-threads", type=int, default=1,
                         help="torch.set_num_interop_threads for both")
     parser.add_argument("--seed", type=int, default=0)
@@ -160,20 +182,33 @@ def main(argv: list[str] | None = None) -> int:
 
     import torch
 
-    torch.set_num_threads(args.threads)
+    default_threads = torch.get_num_threads()  # torch's own choice, before anyone sets it
     torch.set_num_interop_threads(args.interop_threads)
     overrides = dict(pair.split("=", 1) for pair in args.set)
+    if args.threads > 0:
+        overrides["torch_threads"] = str(args.threads)
 
     learners: dict[str, tuple[Callable[[int], None], str]] = {}
+    threads: dict[str, int] = {}
     if args.only in (None, "ours"):
-        learners["ours"] = ours_stepper(args.preset, args.steps, args.seed, args.threads, overrides)
+        variants = {"ours": overrides}
+        if args.with_serial:
+            variants["ours-serial"] = {**overrides, "overlap": "false"}
+        for name, values in variants.items():
+            learners[name] = ours_stepper(args.preset, args.steps, args.seed, values)
+            threads[name] = learners[name][0].threads  # type: ignore[attr-defined]
     if args.only in (None, "sb3"):
-        learners["sb3"] = sb3_stepper(args.steps, args.seed)
-    print(f"torch {torch.__version__}, CPU, intra-op threads {torch.get_num_threads()}, "
-          f"interop threads {torch.get_num_interop_threads()}, {os.cpu_count()} cores, "
+        for value in args.sb3_threads.split(","):
+            n = int(value) or default_threads
+            name = f"sb3-{n}t"
+            learners[name] = sb3_stepper(args.steps, args.seed)
+            threads[name] = n
+    print(f"torch {torch.__version__}, CPU, {os.cpu_count()} cores, torch default intra-op "
+          f"threads {default_threads}, interop threads {torch.get_num_interop_threads()}, "
           f"load average {os.getloadavg()[0]:.1f} at start")
-    for name, (_, label) in learners.items():
-        print(f"  {name}: {label}")
+    for name, (run, label) in learners.items():
+        extra = getattr(run, "note", "")
+        print(f"  {name}: {label}; intra-op threads {threads[name]}{extra}")
     print(f"{args.steps:,} steps each on {ENV_ID}, alternating in chunks of {args.chunk:,}")
 
     # Wall time is what a learner waits; CPU time (this process, all its threads) is what the
@@ -185,6 +220,7 @@ def main(argv: list[str] | None = None) -> int:
         n = min(args.chunk, args.steps - done)
         line = [f"steps {done + 1:>6,}-{done + n:<6,}"]
         for name, (run, _) in learners.items():
+            torch.set_num_threads(threads[name])
             start, cpu_start = time.perf_counter(), time.process_time()
             run(n)
             elapsed = time.perf_counter() - start
@@ -199,14 +235,15 @@ def main(argv: list[str] | None = None) -> int:
         cpu = sum(cpu_seconds[name])
         print(f"{name}: {sps:.1f} steps/s ({sum(seconds[name]):.1f} s for {args.steps:,} steps; "
               f"{args.steps / cpu:.1f} steps per CPU second)")
-    if len(totals) == 2:
-        per_chunk = [s / o for o, s in zip(seconds["ours"], seconds["sb3"], strict=True)]
-        cpu_ratio = sum(cpu_seconds["sb3"]) / sum(cpu_seconds["ours"])
-        print(f"ratio ours/SB3: {totals['ours'] / totals['sb3']:.2f}x "
-              f"(median of per-chunk ratios {statistics.median(per_chunk):.2f}x; "
-              f"per CPU second {cpu_ratio:.2f}x)")
+    for ours in (name for name in totals if name.startswith("ours")):
+        for other in (name for name in totals if name.startswith("sb3")):
+            per_chunk = [s / o for o, s in zip(seconds[ours], seconds[other], strict=True)]
+            cpu_ratio = sum(cpu_seconds[other]) / sum(cpu_seconds[ours])
+            print(f"ratio {ours}/{other}: {totals[ours] / totals[other]:.2f}x "
+                  f"(median of per-chunk ratios {statistics.median(per_chunk):.2f}x; "
+                  f"per CPU second {cpu_ratio:.2f}x)")
     if args.updates > 0:
-        time_updates(learners, args.updates)
+        time_updates(learners, threads, args.updates)
     print(f"load average {os.getloadavg()[0]:.1f} at the end")
     return 0
 

@@ -20,6 +20,7 @@ from dqn.actions import identity_action, map_env2model, map_env_action, map_mode
 from dqn.config import Config
 from dqn.events import EpisodeEvent, StepEvent
 from dqn.network import build_network
+from dqn.overlap import BackgroundLearner
 from dqn.replay import Experience
 from dqn.schedules import exponential_epsilon, linear_epsilon
 
@@ -66,6 +67,19 @@ class AgentDQN:
         self.q_target.load_state_dict(self.q_online.state_dict())
         self.q_online.train()
         self._freeze(self.q_target)
+        # The network that chooses actions. In the one-thread loop it is q_online itself; with
+        # `overlap` it is a copy that lags one update behind (q_online is being trained on the
+        # learner thread meanwhile), refreshed at every training step.
+        self.q_actor: nn.Module = self.q_online
+        self._learner: BackgroundLearner | None = None
+        self._sync_pending = 0  # target syncs waiting for the update in flight
+        if config.overlap:
+            self.q_actor = build_network(config, self.obs_shape, self.n_actions).to(self.device)
+            if self.device.type == "cpu" and len(self.obs_shape) == 3:
+                self.q_actor.to(memory_format=torch.channels_last)
+            self.q_actor.load_state_dict(self.q_online.state_dict())
+            self._freeze(self.q_actor)
+            self._learner = BackgroundLearner()
         parameters = self.q_online.parameters()
         if config.optimizer == "rmsprop":
             self.optimizer: optim.Optimizer = optim.RMSprop(parameters, lr=config.learning_rate,
@@ -117,15 +131,18 @@ class AgentDQN:
         with torch.inference_mode():
             return self.q_online(self._load_input(state))[0].cpu()
 
-    def select_action(self, env: gym.Env, epsilon: float, state: Any) -> int:
+    def select_action(self, env: gym.Env, epsilon: float, state: Any,
+                      network: nn.Module | None = None) -> int:
         """ε-greedy: with probability ε a random env action (reduced), else the argmax of Q.
 
-        Returns the env action to play (for Pong with reduced actions: 0, 3 or 2).
+        Returns the env action to play (for Pong with reduced actions: 0, 3 or 2). The greedy
+        choice asks `network`, by default the acting network (q_actor, see `overlap`).
         """
         if self._rng.random() < epsilon:
             return self.map_env_action(int(env.action_space.sample()))
+        network = self.q_actor if network is None else network
         with torch.inference_mode():
-            model_action = int(self.q_online(self._load_input(state)).argmax(dim=1))
+            model_action = int(network(self._load_input(state)).argmax(dim=1))
         return self.map_model_action(model_action)
 
     # ---- learning ----
@@ -136,12 +153,22 @@ class AgentDQN:
         """
         if not replay_buffer.enough():
             return None
-        loss_func = self.loss_func if loss_func is None else loss_func
+        self.wait_for_learner()
+        return self._gradient_step(*self._sample_targets(replay_buffer), loss_func)
+
+    def _sample_targets(self, replay_buffer: Any) -> tuple[Tensor, Tensor, Tensor]:
+        """A sampled batch's states, actions and Bellman targets y (from q_target, no grad)."""
         states, actions, rewards, next_states, done = replay_buffer.sample_batch()
-        yhat = self.q_online(states).gather(dim=1, index=actions.unsqueeze(1)).squeeze(1)
         with torch.no_grad():
             next_q = self.q_target(next_states).max(dim=1).values
             y = rewards + self.config.gamma * next_q * (1.0 - done.float())
+        return states, actions, y
+
+    def _gradient_step(self, states: Tensor, actions: Tensor, y: Tensor,
+                       loss_func: nn.Module | None = None) -> float:
+        """One optimizer step of q_online towards y on ŷ = Q_online(s, a); returns the loss."""
+        loss_func = self.loss_func if loss_func is None else loss_func
+        yhat = self.q_online(states).gather(dim=1, index=actions.unsqueeze(1)).squeeze(1)
         loss = loss_func(yhat, y)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -150,10 +177,48 @@ class AgentDQN:
         self.optimizer.step()
         return float(loss.detach())
 
+    def _learn(self, replay_buffer: Any, loss_func: nn.Module | None) -> float | None:
+        """The training step's update: in place, or (overlap) handed to the learner thread.
+
+        With overlap, the returned loss is the previous update's (the one that just finished).
+        """
+        learner = self._learner
+        if learner is None:
+            return self._train_q_online(replay_buffer, loss_func)
+        if not replay_buffer.enough():
+            return None
+        if self._sync_pending:  # the targets must come from the synced q_target
+            self.wait_for_learner()
+        batch = self._sample_targets(replay_buffer)  # meanwhile the update in flight runs on
+        self.wait_for_learner()
+        with torch.no_grad():  # the steps until the next training step act on these weights
+            for actor, online in zip(self.q_actor.parameters(), self.q_online.parameters(), strict=True):
+                actor.copy_(online)
+        learner.submit(self._gradient_step, *batch, loss_func)
+        return learner.take_loss()
+
+    def wait_for_learner(self) -> None:
+        """Finish the update in flight (overlap), and a target sync that waited for it.
+
+        Changes no value the one-thread loop would not have: the acting copy is only refreshed
+        at the next training step. Called before the weights are read or saved.
+        """
+        if self._learner is not None and self._learner.wait():
+            for _ in range(self._sync_pending):  # several only for soft syncs (τ < 1) every step
+                self._sync_target()
+            self._sync_pending = 0
+
     def _update_q_target(self, counter: int) -> bool:
         """Sync q_target from q_online when `counter` (episodes or steps) is a multiple of C."""
         if counter <= 0 or counter % self.config.target_update_interval != 0:
             return False
+        if self._learner is not None and self._learner.busy:
+            self._sync_pending += 1  # q_online is mid-update: sync once that update is done
+            return True
+        self._sync_target()
+        return True
+
+    def _sync_target(self) -> None:
         tau = self.config.tau
         if tau >= 1.0:
             self.q_target.load_state_dict(self.q_online.state_dict())
@@ -161,7 +226,6 @@ class AgentDQN:
             with torch.no_grad():
                 for target, online in zip(self.q_target.parameters(), self.q_online.parameters(), strict=True):
                     target.lerp_(online, tau)
-        return True
 
     def _reduce_epsilon(self, epsilon: float) -> float:
         """The next ε: exponential per episode (seed preset) or linear in steps (others)."""
@@ -245,44 +309,49 @@ class AgentDQN:
         per_step_epsilon = c.epsilon_schedule == "linear"
         sync_in_steps = c.target_update_unit == "steps"
 
-        while self.step < last_step and self.episode < last_episode:
-            state, _ = self._reset(env)
-            self.episode += 1
-            total_reward = 0.0
-            loss_sum, loss_count, length = 0.0, 0, 0
-            while True:
-                epsilon = self.epsilon
-                action = self.select_action(env, epsilon, state)
-                next_state, reward, terminated, truncated, info = env.step(action)
-                replay_buffer.store(Experience(state, action, reward, next_state,
-                                               self._done_flag(terminated, truncated)))
-                self.step += 1
-                length += 1
-                self.frames += self._count_frames(info)
-                total_reward += float(reward)
-                loss = None
-                if self.step > c.learning_starts and self.step % c.train_frequency == 0:
-                    loss = self._train_q_online(replay_buffer, loss_func)
-                    if loss is not None:
-                        loss_sum += loss
-                        loss_count += 1
-                if sync_in_steps:
-                    self._update_q_target(self.step)
-                if per_step_epsilon:
+        try:
+            while self.step < last_step and self.episode < last_episode:
+                state, _ = self._reset(env)
+                self.episode += 1
+                total_reward = 0.0
+                loss_sum, loss_count, length = 0.0, 0, 0
+                while True:
+                    epsilon = self.epsilon
+                    action = self.select_action(env, epsilon, state)
+                    next_state, reward, terminated, truncated, info = env.step(action)
+                    replay_buffer.store(Experience(state, action, reward, next_state,
+                                                   self._done_flag(terminated, truncated)))
+                    self.step += 1
+                    length += 1
+                    self.frames += self._count_frames(info)
+                    total_reward += float(reward)
+                    loss = None
+                    if self.step > c.learning_starts and self.step % c.train_frequency == 0:
+                        loss = self._learn(replay_buffer, loss_func)
+                        if loss is not None:
+                            loss_sum += loss
+                            loss_count += 1
+                    if sync_in_steps:
+                        self._update_q_target(self.step)
+                    if per_step_epsilon:
+                        self.epsilon = self._reduce_epsilon(self.epsilon)
+                    yield StepEvent(self.step, self.episode, float(reward), loss, epsilon, self.frames, action)
+                    state = next_state
+                    if terminated or truncated:
+                        break
+                    if self.step >= last_step:
+                        return  # budget spent mid-episode: no episode end to report
+                if not sync_in_steps:
+                    self._update_q_target(self.episode)
+                if not per_step_epsilon:
                     self.epsilon = self._reduce_epsilon(self.epsilon)
-                yield StepEvent(self.step, self.episode, float(reward), loss, epsilon, self.frames, action)
-                state = next_state
-                if terminated or truncated:
-                    break
-                if self.step >= last_step:
-                    return  # budget spent mid-episode: no episode end to report
-            if not sync_in_steps:
-                self._update_q_target(self.episode)
-            if not per_step_epsilon:
-                self.epsilon = self._reduce_epsilon(self.epsilon)
-            yield EpisodeEvent(self.episode, self.step, total_reward,
-                               loss_sum / loss_count if loss_count else None,
-                               self.epsilon, self.frames, length)
+                yield EpisodeEvent(self.episode, self.step, total_reward,
+                                   loss_sum / loss_count if loss_count else None,
+                                   self.epsilon, self.frames, length)
+        finally:
+            # The last update may still be in flight (overlap): finish it before anyone reads
+            # the weights, however the loop ended (budget, episode count, or the caller stopping).
+            self.wait_for_learner()
 
     def run(self, env: gym.Env, episodes: int = 10, epsilon: float = 0.0,
             seed: int | None = None, coin: random.Random | None = None,
@@ -293,6 +362,8 @@ class AgentDQN:
         `watch_first(env)` is called after the reset and after every step of the first
         episode (to record its frames).
         """
+        self.wait_for_learner()
+        latest = self.q_online  # evaluation plays the newest weights, not the lagging copy
         returns: list[float] = []
         for index in range(episodes):
             if index == 0 and seed is not None:
@@ -306,11 +377,11 @@ class AgentDQN:
             total = 0.0
             while True:
                 if coin is None:
-                    action = self.select_action(env, epsilon, state)
+                    action = self.select_action(env, epsilon, state, latest)
                 elif coin.random() < epsilon:
                     action = self.map_env_action(int(env.action_space.sample()))
                 else:
-                    action = self.select_action(env, 0.0, state)
+                    action = self.select_action(env, 0.0, state, latest)
                 state, reward, terminated, truncated, _ = env.step(action)
                 total += float(reward)
                 if watch:
@@ -322,8 +393,15 @@ class AgentDQN:
 
     # ---- resume ----
     def state_dict(self) -> dict[str, Any]:
-        """Networks, optimizer, counters and ε: all a trainer needs to resume (tensors + plain values)."""
+        """Networks, optimizer, counters and ε: all a trainer needs to resume (tensors + plain values).
+
+        With overlap, also the acting copy (one update behind), so a resumed run plays the
+        same actions until its next training step as the run that was never stopped.
+        """
+        self.wait_for_learner()
+        extra = {"q_actor": self.q_actor.state_dict()} if self.q_actor is not self.q_online else {}
         return {
+            **extra,
             "q_online": self.q_online.state_dict(),
             "q_target": self.q_target.state_dict(),
             "optimizer": self.optimizer.state_dict(),
@@ -333,9 +411,12 @@ class AgentDQN:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what `state_dict` returned (raises KeyError/RuntimeError on a mismatch)."""
+        self.wait_for_learner()
         self.q_online.load_state_dict(state["q_online"])
         self.q_target.load_state_dict(state["q_target"])
         self._freeze(self.q_target)
+        if self.q_actor is not self.q_online:
+            self.q_actor.load_state_dict(state.get("q_actor", state["q_online"]))
         self.optimizer.load_state_dict(state["optimizer"])
         self.step = int(state["step"])
         self.episode = int(state["episode"])

@@ -66,6 +66,9 @@ class Config:
     fill_percent: float = _field(20.0, "fill this percent of the buffer with random play before training", low=0, high=100)
     learning_starts: int = _field(0, "agent steps before the first gradient step", low=0)
     train_frequency: int = _field(1, "agent steps between gradient steps", low=1)
+    overlap: bool = _field(False, "run each gradient step on a second thread while the next "
+                           "train_frequency steps are played; the acting policy is then one "
+                           "update behind (the updates stay DQN's exactly)")
     # --- learning ---
     gamma: float = _field(0.99, "discount factor γ", low=0, high=1)
     optimizer: str = _field("rmsprop", "optimizer of q_online", choices=("rmsprop", "adam"))
@@ -232,10 +235,12 @@ SEED = Config()
 # practice), ε reaches its floor after 100k agent steps (paper 1M frames), buffer 100k
 # transitions (paper 1M). The frame-level buffer stores each 84×84 frame once (~7.1 KB a
 # transition instead of 56.4 KB), so these 100k take ~0.7 GB and the paper's 1M would fit in ~7 GB.
-# One torch thread: on the busy 2-core CPU a batch-32 update took 4-5× longer with two threads
-# than with one (measured; see docs/PERFORMANCE.md). On an idle many-core CPU try torch_threads=0.
+# One torch thread per role, two roles (overlap): the gradient step runs on a second thread
+# while the next 4 steps are played, so learning and the emulator use both cores without the
+# intra-op thread pool, which spun and made updates 4-5x slower on the busy 2-core CPU
+# (measured; see docs/PERFORMANCE.md). `--set overlap=false` restores the one-thread loop.
 NATURE = Config(
-    preset="nature", pipeline="atari", reduce_actions=False, replay="frames", torch_threads=1,
+    preset="nature", pipeline="atari", reduce_actions=False, replay="frames", torch_threads=1, overlap=True,
     buffer_size=100_000, batch_size=32, fill_percent=0.0, learning_starts=2_000,
     train_frequency=4, gamma=0.99, optimizer="adam", learning_rate=1e-4, loss="huber",
     max_grad_norm=10.0, target_update_interval=1_000, target_update_unit="steps",

@@ -177,11 +177,20 @@ class FrameReplayBuffer:
 
     def _gather(self, slots: Tensor) -> Batch:
         device = self.device
-        # One gather and one uint8 → float conversion for states and next states together
-        # (5 frames a transition instead of 8; measured ~1.5 ms less per batch of 32 here).
-        # The two are overlapping views of one tensor: read them, do not write into them.
-        pixels = self._windows(slots).to(device).float().div_(255.0)
-        states, next_states = pixels[:, :-1], pixels[:, 1:]
+        # One gather of 5 frames a transition serves states and next states (8 otherwise).
+        windows = self._windows(slots).to(device)
+        if device.type == "cpu":
+            # Straight to channels-last floats, the layout the CPU convolutions compute in:
+            # otherwise each forward, and conv1's backward, converts its input first (three
+            # 1 ms copies per update, measured), on the learner's critical path. One float
+            # [B, H, W, 5] pass, then each stack copied out whole: 2.3 ms for a batch of 32
+            # against 3.6 converting each stack's strided uint8 view (measured).
+            pixels = windows.permute(0, 2, 3, 1).float().div_(255.0)
+            states, next_states = (pixels[..., k:k + self.stack].contiguous().permute(0, 3, 1, 2)
+                                   for k in (0, 1))
+        else:
+            pixels = windows.float().div_(255.0)  # overlapping views: read them, never write
+            states, next_states = pixels[:, :-1], pixels[:, 1:]
         actions = self._model_action[self.actions[slots].long()].to(device)
         return states, actions, self.rewards[slots].to(device), next_states, self.done[slots].to(device)
 

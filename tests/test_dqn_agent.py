@@ -196,10 +196,11 @@ def test_state_dict_round_trip_is_weights_only_safe():
     assert twin.optimizer.state_dict()["state"].keys() == agent.optimizer.state_dict()["state"].keys()
 
 
-@pytest.mark.parametrize("replay", ["uniform", "frames"])
-def test_nature_pipeline_states_are_numpy_and_train(replay):
+@pytest.mark.parametrize("replay,overlap", [("uniform", False), ("frames", False), ("frames", True)])
+def test_nature_pipeline_states_are_numpy_and_train(replay, overlap):
     config = get_preset("nature").with_overrides({"buffer_size": "40", "batch_size": "4",
-                                                  "learning_starts": "8", "replay": replay})
+                                                  "learning_starts": "8", "replay": replay,
+                                                  "overlap": str(overlap)})
     env = make_env(config)
     agent = AgentDQN.from_env(config, env, device="cpu")
     assert agent.n_actions == 6 and isinstance(agent.optimizer, torch.optim.Adam)
@@ -209,6 +210,9 @@ def test_nature_pipeline_states_are_numpy_and_train(replay):
     events = [e for e in agent.train(env, buffer, steps=16) if isinstance(e, StepEvent)]
     assert len(buffer) == 16
     # Every 4th step once past learning_starts: steps 12 and 16; 4 emulator frames per step.
-    assert [e.step for e in events if e.loss is not None] == [12, 16]
+    # With overlap a loss is reported at the training step where its update finished: the
+    # update of step 12 at step 16; the one of step 16 finishes as train() returns.
+    assert [e.step for e in events if e.loss is not None] == ([16] if overlap else [12, 16])
+    assert agent.optimizer.state_dict()["state"][0]["step"] == 2  # both updates ran
     assert events[-1].frames - events[0].frames == 15 * 4
     env.close()

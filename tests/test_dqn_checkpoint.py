@@ -79,9 +79,14 @@ def test_pong_cnn_round_trip_and_architecture_check(tmp_path):
         load_agent(cart, expect_obs_shape=(4, 84, 84))
 
 
-def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path):
-    """Stop after 6 episodes, resume to 14: same returns, weights, optimizer, ε and counters."""
-    budget = {"total_steps": "0"}
+@pytest.mark.parametrize("overlap", ["false", "true"])
+def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path, overlap):
+    """Stop after 6 episodes, resume to 14: same returns, weights, optimizer, ε and counters.
+
+    With overlap the checkpoint also keeps the acting copy (one update behind), so the resumed
+    run's first steps are chosen by the same weights as the uninterrupted run's.
+    """
+    budget = {"total_steps": "0", "overlap": overlap}
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
     whole = new_session(CARTPOLE.with_overrides({**budget, "episodes": "14"}), tmp_path / "a")

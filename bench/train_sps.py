@@ -29,6 +29,11 @@ thread while the next 4 steps are played, so it too uses both cores. `--threads 
 intra-op threads instead; `--with-serial` adds our one-thread loop (`ours-serial`). The ratio
 of every ours/SB3 pair is printed.
 
+Denormal floats: ours flushes them to zero on the CPU (`flush_denormal`, on in every preset):
+without it, as Adam's running averages shrink, denormals fill the updates and the step time
+grew 1.5x within 5,000 learning steps (measured, both learners). SB3 runs with torch's default
+(kept); `--sb3-flush-denormal` gives it the flag too, to separate the flag from the code.
+
 Ours is timed as `AgentDQN.train` (acting, storing, learning, target sync, ε, events): the same
 loop `palace train` runs, without the checkpoint writes (SB3's `learn` writes none either).
 """
@@ -80,9 +85,11 @@ def ours_stepper(preset: str, steps: int, seed: int,
         for _ in events:
             if agent.step - before >= n:
                 break
+        agent.wait_for_learner()  # an update still in flight belongs to this chunk's time
 
     run.update = lambda: agent._train_q_online(buffer)  # type: ignore[attr-defined]
     run.threads = config.torch_threads or torch.get_num_threads()  # type: ignore[attr-defined]
+    run.flush_denormal = config.flush_denormal  # type: ignore[attr-defined]
     run.note = ", gradient step on a second thread (overlap)" if config.overlap else ""  # type: ignore[attr-defined]
     label = (f"ours ({preset} preset, replay={config.replay}, buffer {config.buffer_size:,}, "
              f"batch {config.batch_size}, train every {config.train_frequency})")
@@ -128,7 +135,7 @@ def sb3_stepper(steps: int, seed: int) -> tuple[Callable[[int], None], str]:
 
 
 def time_updates(learners: dict[str, tuple[Callable[[int], None], str]], threads: dict[str, int],
-                 updates: int) -> None:
+                 updates: int, flush: dict[str, bool]) -> None:
     """Median wall and mean CPU milliseconds of one gradient update, in alternating blocks of 10."""
     import torch
 
@@ -137,6 +144,7 @@ def time_updates(learners: dict[str, tuple[Callable[[int], None], str]], threads
     for _ in range(max(1, updates // 10)):
         for name, (run, _) in learners.items():
             torch.set_num_threads(threads[name])
+            torch.set_flush_denormal(flush[name])
             update = run.update  # type: ignore[attr-defined]
             cpu_start = time.process_time()
             for _ in range(10):
@@ -162,6 +170,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sb3-threads", default="1,0",
                         help="SB3's torch intra-op threads, one SB3 learner per comma-separated "
                         "value (0 = torch's default, one per core)")
+    parser.add_argument("--sb3-flush-denormal", action="store_true",
+                        help="give SB3 our CPU flag too: denormal floats flushed to zero")
     parser.add_argument("--with-serial", action="store_true",
                         help="also time our one-thread loop (overlap=false) in the same run")
     parser.add_argument("--interop-threads", type=int, default=1,
@@ -190,6 +200,7 @@ def main(argv: list[str] | None = None) -> int:
 
     learners: dict[str, tuple[Callable[[int], None], str]] = {}
     threads: dict[str, int] = {}
+    flush: dict[str, bool] = {}  # torch.set_flush_denormal before each chunk (a per-thread flag)
     if args.only in (None, "ours"):
         variants = {"ours": overrides}
         if args.with_serial:
@@ -197,18 +208,21 @@ def main(argv: list[str] | None = None) -> int:
         for name, values in variants.items():
             learners[name] = ours_stepper(args.preset, args.steps, args.seed, values)
             threads[name] = learners[name][0].threads  # type: ignore[attr-defined]
+            flush[name] = learners[name][0].flush_denormal  # type: ignore[attr-defined]
     if args.only in (None, "sb3"):
         for value in args.sb3_threads.split(","):
             n = int(value) or default_threads
             name = f"sb3-{n}t"
             learners[name] = sb3_stepper(args.steps, args.seed)
             threads[name] = n
+            flush[name] = args.sb3_flush_denormal
     print(f"torch {torch.__version__}, CPU, {os.cpu_count()} cores, torch default intra-op "
           f"threads {default_threads}, interop threads {torch.get_num_interop_threads()}, "
           f"load average {os.getloadavg()[0]:.1f} at start")
     for name, (run, label) in learners.items():
         extra = getattr(run, "note", "")
-        print(f"  {name}: {label}; intra-op threads {threads[name]}{extra}")
+        print(f"  {name}: {label}; intra-op threads {threads[name]}{extra}; denormals "
+              f"{'flushed to zero' if flush[name] else 'kept (torch default)'}")
     print(f"{args.steps:,} steps each on {ENV_ID}, alternating in chunks of {args.chunk:,}")
 
     # Wall time is what a learner waits; CPU time (this process, all its threads) is what the
@@ -221,6 +235,7 @@ def main(argv: list[str] | None = None) -> int:
         line = [f"steps {done + 1:>6,}-{done + n:<6,}"]
         for name, (run, _) in learners.items():
             torch.set_num_threads(threads[name])
+            torch.set_flush_denormal(flush[name])
             start, cpu_start = time.perf_counter(), time.process_time()
             run(n)
             elapsed = time.perf_counter() - start
@@ -243,7 +258,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"(median of per-chunk ratios {statistics.median(per_chunk):.2f}x; "
                   f"per CPU second {cpu_ratio:.2f}x)")
     if args.updates > 0:
-        time_updates(learners, threads, args.updates)
+        time_updates(learners, threads, args.updates, flush)
     print(f"load average {os.getloadavg()[0]:.1f} at the end")
     return 0
 

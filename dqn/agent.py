@@ -47,6 +47,11 @@ class AgentDQN:
             # Process-wide; the thread pool for a small MLP costs more than it gains.
             torch.set_num_threads(config.torch_threads)
         self.device = choose_device(config.device) if device is None else torch.device(device)
+        self._flush_denormal = flush = self.device.type == "cpu" and config.flush_denormal
+        if flush:
+            # Denormals are 100x slower in the CPU's float units; as Adam's running averages
+            # shrink they appear all over an update. A per-thread CPU flag (MXCSR on x86).
+            torch.set_flush_denormal(True)
         self.obs_shape = tuple(int(d) for d in obs_shape)
         self.n_actions = int(n_actions)
         if config.reduce_actions:
@@ -79,7 +84,8 @@ class AgentDQN:
                 self.q_actor.to(memory_format=torch.channels_last)
             self.q_actor.load_state_dict(self.q_online.state_dict())
             self._freeze(self.q_actor)
-            self._learner = BackgroundLearner()
+            self._learner = BackgroundLearner(
+                (lambda: torch.set_flush_denormal(True)) if flush else None)
         parameters = self.q_online.parameters()
         if config.optimizer == "rmsprop":
             self.optimizer: optim.Optimizer = optim.RMSprop(parameters, lr=config.learning_rate,
@@ -308,6 +314,8 @@ class AgentDQN:
         last_episode = self.episode + episodes if episodes is not None else math.inf
         per_step_epsilon = c.epsilon_schedule == "linear"
         sync_in_steps = c.target_update_unit == "steps"
+        if self._flush_denormal:  # again: this thread may not be the one that built the agent
+            torch.set_flush_denormal(True)
 
         try:
             while self.step < last_step and self.episode < last_episode:

@@ -45,6 +45,9 @@ class Config:
     device: str = _field("auto", "torch device: auto (cuda if available), cpu, cuda, cuda:N, mps")
     torch_threads: int = _field(0, "CPU threads for torch (0 = torch's default); 1 is fastest "
                                 "for small networks on a busy CPU", low=0, high=256)
+    flush_denormal: bool = _field(True, "on the CPU, flush denormal floats (below ~1e-38) to "
+                                  "zero: without it Nature-CNN updates grew 1.5x slower within "
+                                  "5,000 steps of learning (measured)")
     # --- the article's PreprocessingWrapper ---
     skip: int = _field(4, "article wrapper: frames skipped between kept frames (action repeats skip+1 times)", low=0)
     resize: int = _field(84, "side of the square frame after resizing, in pixels", low=8, high=512)

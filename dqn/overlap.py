@@ -24,7 +24,8 @@ from concurrent.futures import Future, ThreadPoolExecutor
 class BackgroundLearner:
     """At most one update in flight; `wait` joins it and keeps its loss until `take_loss`."""
 
-    def __init__(self) -> None:
+    def __init__(self, initializer: Callable[[], object] | None = None) -> None:
+        self._initializer = initializer  # run once on the learner thread (per-thread CPU state)
         self._executor: ThreadPoolExecutor | None = None
         self._in_flight: Future[float] | None = None
         self._loss: float | None = None  # of the last finished update, not yet reported
@@ -39,7 +40,8 @@ class BackgroundLearner:
         if self._in_flight is not None:
             raise RuntimeError("BackgroundLearner.submit: an update is still in flight; wait first")
         if self._executor is None:
-            self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dqn-learner")
+            self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dqn-learner",
+                                                initializer=self._initializer)
         self._in_flight = self._executor.submit(update, *args)
 
     def wait(self) -> bool:

@@ -116,6 +116,7 @@ def test_the_acting_copy_is_exactly_one_update_behind():
 def test_overlapped_training_is_deterministic_and_runs_on_a_second_thread():
     """ε falls from 1 to 0 over 60 steps so the lagging policy chooses many actions."""
     threads: set[str] = set()
+    denormals: set[float] = set()
     results = []
     for _ in range(2):
         agent, env, buffer = build(epsilon_start="1", epsilon_min="0", epsilon_decay_steps="60")
@@ -123,6 +124,7 @@ def test_overlapped_training_is_deterministic_and_runs_on_a_second_thread():
 
         def spy(*args, step=step):
             threads.add(threading.current_thread().name)
+            denormals.add(float(torch.tensor([1e-39]) * 2))  # 0 where denormals are flushed
             return step(*args)
 
         agent._gradient_step = spy
@@ -132,6 +134,7 @@ def test_overlapped_training_is_deterministic_and_runs_on_a_second_thread():
     assert results[0][0] == results[1][0]
     assert same(results[0][1], results[1][1])
     assert threads and all(name.startswith("dqn-learner") for name in threads)
+    assert denormals == {0.0}  # flush_denormal reaches the learner thread too
 
 
 def test_state_dict_waits_for_the_update_and_keeps_the_acting_copy():

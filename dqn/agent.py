@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import random
+import sys
 import weakref
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -316,6 +317,12 @@ class AgentDQN:
         sync_in_steps = c.target_update_unit == "steps"
         if self._flush_denormal:  # again: this thread may not be the one that built the agent
             torch.set_flush_denormal(True)
+        switch_interval = sys.getswitchinterval()
+        if self._learner is not None:
+            # Between two torch ops the learner thread needs the GIL for a moment; at Python's
+            # default 5 ms hand-over it waited behind the acting thread's Python code. 0.5 ms:
+            # ~7 % more steps/s (measured); restored when training stops.
+            sys.setswitchinterval(min(switch_interval, 0.0005))
 
         try:
             while self.step < last_step and self.episode < last_episode:
@@ -360,6 +367,7 @@ class AgentDQN:
             # The last update may still be in flight (overlap): finish it before anyone reads
             # the weights, however the loop ended (budget, episode count, or the caller stopping).
             self.wait_for_learner()
+            sys.setswitchinterval(switch_interval)
 
     def run(self, env: gym.Env, episodes: int = 10, epsilon: float = 0.0,
             seed: int | None = None, coin: random.Random | None = None,

@@ -22,9 +22,26 @@ def summary(blocks: list) -> dict[str, str]:
     return {row[0]: row[1] for row in of(blocks, Table)[0].rows}
 
 
-def test_room_has_its_four_demos() -> None:
+def test_room_has_its_five_demos() -> None:
     names = [d.name for d in room_demos("stone")]
-    assert names == ["bellman_target", "loss_step", "mse_vs_huber", "target_sync"]
+    assert names == ["bellman_target", "loss_step", "mse_vs_huber", "target_sync", "overlap_lag"]
+
+
+@pytest.mark.parametrize("steps,every", [(48, 4), (30, 1)])
+def test_overlap_lag_shows_the_acting_copy_one_update_behind(steps: int, every: int) -> None:
+    blocks = run("overlap_lag", steps=str(steps), train_every=str(every))
+    rows = of(blocks, Table)[0].rows
+    # Learning starts after step 8: a training step at every multiple of `every` past it.
+    assert [row[0] for row in rows] == [t for t in range(9, steps + 1) if t % every == 0]
+    assert [row[1] for row in rows] == list(range(1, len(rows) + 1))  # one update each
+    assert all(row[3] == 1 for row in rows)  # the acting copy holds the previous update
+    assert "identical weights" in of(blocks, Text)[0].markdown
+
+
+def test_overlap_prediction_is_zero_differing_weights() -> None:
+    from palace.predictions.stone import overlap_weight_differences
+
+    assert overlap_weight_differences() == 0
 
 
 @pytest.mark.parametrize("params", [{}, {"batch_size": "3", "seed": "5"}])

@@ -325,3 +325,75 @@ def target_sync(train_steps: Annotated[int, Range(2, 30)] = 6,
         note += f" With sync_every {sync_every} > train_steps {train_steps} no copy happens at all."
     return [series, schedule, Text(note)]
 
+
+
+# ---------------------------------------------------------------- two workers (overlap)
+
+
+def overlap_run(steps: int, train_every: int, overlap: bool, epsilon: float) -> dict[str, Any]:
+    """A real CartPole training run (small MLP) with or without overlap, watched step by step.
+
+    Returns, for every training step, how many updates q_online has finished and which of them
+    the acting copy holds, plus the final online weights. Call inside `one_torch_thread()`.
+    """
+    import torch
+
+    from dqn.agent import AgentDQN
+    from dqn.config import get_preset
+    from dqn.envs import make_env
+    from dqn.events import StepEvent
+    from dqn.replay import build_replay_buffer
+    from dqn.seeding import set_config_seed
+
+    config = get_preset("cartpole").with_overrides({
+        "overlap": overlap, "train_frequency": train_every, "learning_starts": 8, "batch_size": 8,
+        "buffer_size": 500, "mlp_hidden": "32", "epsilon_start": epsilon, "epsilon_min": epsilon,
+        "device": "cpu", "seed": 5})
+    set_config_seed(config.seed)
+    env = make_env(config)
+    try:
+        agent = AgentDQN.from_env(config, env)
+        buffer = build_replay_buffer(config, env.observation_space.shape, "cpu", agent.map_env2model)
+
+        def flat(network: Any) -> Any:
+            return torch.cat([p.detach().reshape(-1) for p in network.parameters()]).clone()
+
+        history = [flat(agent.q_online)]  # history[k]: the weights after update k
+        rows = []
+        for event in agent.train(env, buffer, steps=steps):
+            if not isinstance(event, StepEvent):
+                continue
+            agent.wait_for_learner()  # joins the update in flight; changes no value
+            online = flat(agent.q_online)
+            if not torch.equal(online, history[-1]):
+                history.append(online)
+            if event.step > config.learning_starts and event.step % train_every == 0:
+                actor = flat(agent.q_actor)
+                held = next(k for k in range(len(history) - 1, -1, -1) if torch.equal(actor, history[k]))
+                rows.append((event.step, len(history) - 1, held))
+        return {"rows": rows, "weights": history[-1]}
+    finally:
+        env.close()
+
+
+@demo("Two workers: play with the last cast while the brain is carved")
+def overlap_lag(steps: Annotated[int, Range(16, 200)] = 48,
+                train_every: Annotated[int, Range(1, 8)] = 4) -> list[Block]:
+    """Real overlapped training (CartPole, small MLP): which update the playing weights hold."""
+    import torch
+
+    with one_torch_thread():
+        watched = overlap_run(steps, train_every, overlap=True, epsilon=0.0)
+        random_play = [overlap_run(steps, train_every, overlap, epsilon=1.0)["weights"]
+                       for overlap in (False, True)]
+    rows = [[step, done, held, done - held] for step, done, held in watched["rows"]]
+    table = Table(["training step", "updates done (q_online)", "update held by q_actor", "lag"],
+                  rows, title=f"overlap on, an update every {train_every} steps")
+    same = torch.equal(random_play[0], random_play[1])
+    note = (f"At every training step the acting copy takes the weights of the update that just "
+            f"finished, then the next update starts on the second thread: the steps played "
+            f"meanwhile use weights exactly one update old (lag 1). With random play (ε = 1) the "
+            f"policy is never asked, and the one-thread loop and the overlapped loop end with "
+            f"{'identical' if same else 'DIFFERENT'} weights after {steps} steps: same batches, "
+            f"same targets, same order.")
+    return [table, Text(note)]

@@ -54,11 +54,28 @@ def test_card_snapshot_with_live_code(app, snap_compare):
         for _ in range(200):
             await _settle(pilot)
             views = pilot.app.screen.query(CodeView)
-            if views and all(v.source is not None for v in views):
+            # the source has arrived and has been laid out: every line inside the border
+            if views and all(v.source is not None
+                             and v.size.height >= len(v.source.splitlines()) for v in views):
                 break
-        await pilot.press("end")  # scroll to the live code and the prompts
-        await _settle(pilot)
-        await pilot.wait_for_scheduled_animations()
-        await _settle(pilot)
+        else:
+            heights = [(view.ref, view.size.height) for view in views]
+            raise AssertionError(f"the live source never appeared whole on the card: {heights}")
+        # Scroll to the live code and the prompts. The code view may still grow after its
+        # source arrives (layout runs on a later refresh), so "end" can land short of the new
+        # bottom: press it until the card sits at its bottom twice in a row.
+        from textual.containers import VerticalScroll
+
+        card = pilot.app.screen.query_one("#card", VerticalScroll)
+        at_bottom = 0
+        for _ in range(50):
+            await pilot.press("end")
+            await _settle(pilot)
+            await pilot.wait_for_scheduled_animations()
+            await _settle(pilot)
+            at_bottom = at_bottom + 1 if card.max_scroll_y > 0 and card.scroll_y == card.max_scroll_y else 0
+            if at_bottom == 2:
+                break
+        assert at_bottom == 2, "the card never settled at its bottom"
 
     assert snap_compare(app, terminal_size=(100, 32), run_before=open_card)

@@ -217,3 +217,28 @@ def test_a_failed_migration_changes_nothing(palace_home, monkeypatch):
     assert conn.execute("SELECT count(*) FROM reviews").fetchone()[0] == 3
     conn.close()
     assert len(path.read_bytes()) == len(before)
+
+
+def test_threads_opening_a_fresh_database_at_once_all_get_it(tmp_path):
+    """The map's and a card's workers open the review database together on a first start."""
+    import threading
+
+    for attempt in range(15):
+        path = tmp_path / f"fresh-{attempt}.sqlite3"
+        start = threading.Barrier(6)
+        errors: list[BaseException] = []
+
+        def open_it(path=path, start=start, errors=errors) -> None:
+            start.wait()
+            try:
+                store.connect(path).close()
+            except BaseException as exc:  # noqa: BLE001 - reported below, with the attempt
+                errors.append(exc)
+
+        threads = [threading.Thread(target=open_it) for _ in range(6)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        assert not errors, f"attempt {attempt}: {errors[0]}"
+        assert store.inspect(path) == store.SCHEMA_VERSION

@@ -11,6 +11,7 @@ a one-line `PalaceError` and left byte-for-byte untouched.
 from __future__ import annotations
 
 import sqlite3
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -159,6 +160,17 @@ def connect(path: Path | None = None, *, upgrade: bool = True) -> sqlite3.Connec
     The connection is in autocommit mode: write through `transaction(conn)`.
     """
     path = db_path() if path is None else path
+    # One opening at a time in this process: the map's and a card's workers open the database
+    # together on a first start, and `inspect` of a file that another thread is creating read
+    # it half made (a fresh home was once refused as "another program's file").
+    with _OPENING:
+        return _connect(path, upgrade)
+
+
+_OPENING = threading.Lock()
+
+
+def _connect(path: Path, upgrade: bool) -> sqlite3.Connection:
     version = inspect(path) if path.exists() else 0
     try:
         conn = sqlite3.connect(path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None,

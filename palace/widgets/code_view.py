@@ -53,6 +53,10 @@ class CodeView(Static):
         # word_wrap keeps long lines readable at 80 columns instead of cutting them off.
         self.update(Syntax(source.rstrip("\n"), "python", theme="monokai", line_numbers=True,
                            word_wrap=True, background_color="default"))
+        # A source that arrives before the first layout was sometimes measured with the old
+        # one-line placeholder (the card then showed line 1 only): measure again after the
+        # next refresh, when the new content is certainly in place.
+        self.call_after_refresh(self.refresh, layout=True)
 
     def _show_error(self, message: str) -> None:
         self.add_class("error")

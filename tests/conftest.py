@@ -14,3 +14,14 @@ def palace_home(tmp_path_factory, monkeypatch):
     paths.set_data_dir(None)
     yield home
     paths.set_data_dir(None)
+
+
+@pytest.fixture
+def one_torch_thread():
+    """torch on one intra-op thread for the test (small networks: faster and repeatable)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)

@@ -15,14 +15,8 @@ from dqn.events import EpisodeEvent, StepEvent
 from dqn.replay import Experience, ReplayBuffer, build_replay_buffer
 from dqn.seeding import set_config_seed
 
-
-@pytest.fixture(autouse=True)
-def one_thread():
-    # Small networks on a shared 2-core CPU: one thread is faster and repeatable.
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+# Small networks on a shared 2-core CPU: one torch thread is faster and repeatable.
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def cartpole(**overrides):

@@ -24,12 +24,8 @@ SMALL = {"buffer_size": "200", "batch_size": "8", "learning_starts": "16", "trai
          "target_update_interval": "12", "total_steps": "0", "episodes": "1", "seed": "3"}
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+# Small networks on a shared 2-core CPU: one torch thread is faster and repeatable.
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def build(**overrides):

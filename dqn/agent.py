@@ -62,14 +62,8 @@ class AgentDQN:
         else:
             self.map_env_action = self.map_model_action = self.map_env2model = identity_action
 
-        self.q_online = build_network(config, self.obs_shape, self.n_actions).to(self.device)
-        self.q_target = build_network(config, self.obs_shape, self.n_actions).to(self.device)
-        if self.device.type == "cpu" and len(self.obs_shape) == 3:
-            # oneDNN's CPU convolutions run faster on channels-last (NHWC) weights: one batch-32
-            # Nature CNN update took 28 ms instead of 35 (measured). Only the memory layout
-            # changes: same values, same state_dict, inputs may stay [B, C, H, W].
-            self.q_online.to(memory_format=torch.channels_last)
-            self.q_target.to(memory_format=torch.channels_last)
+        self.q_online = self._new_network()
+        self.q_target = self._new_network()
         self.q_target.load_state_dict(self.q_online.state_dict())
         self.q_online.train()
         self._freeze(self.q_target)
@@ -80,9 +74,7 @@ class AgentDQN:
         self._learner: BackgroundLearner | None = None
         self._sync_pending = 0  # target syncs waiting for the update in flight
         if config.overlap:
-            self.q_actor = build_network(config, self.obs_shape, self.n_actions).to(self.device)
-            if self.device.type == "cpu" and len(self.obs_shape) == 3:
-                self.q_actor.to(memory_format=torch.channels_last)
+            self.q_actor = self._new_network()
             self.q_actor.load_state_dict(self.q_online.state_dict())
             self._freeze(self.q_actor)
             self._learner = BackgroundLearner(
@@ -116,6 +108,16 @@ class AgentDQN:
         from dqn.envs import n_actions
 
         return cls(config, tuple(env.observation_space.shape), n_actions(config, env), device)
+
+    def _new_network(self) -> nn.Module:
+        """A freshly initialised Q-network on the agent's device."""
+        network = build_network(self.config, self.obs_shape, self.n_actions).to(self.device)
+        if self.device.type == "cpu" and len(self.obs_shape) == 3:
+            # oneDNN's CPU convolutions run faster on channels-last (NHWC) weights: one batch-32
+            # Nature CNN update took 28 ms instead of 35 (measured). Only the memory layout
+            # changes: same values, same state_dict, inputs may stay [B, C, H, W].
+            network.to(memory_format=torch.channels_last)
+        return network
 
     @staticmethod
     def _freeze(model: nn.Module) -> None:

@@ -141,13 +141,15 @@ class AgentDQN:
             return self.q_online(self._load_input(state))[0].cpu()
 
     def select_action(self, env: gym.Env, epsilon: float, state: Any,
-                      network: nn.Module | None = None) -> int:
+                      network: nn.Module | None = None, coin: random.Random | None = None) -> int:
         """ε-greedy: with probability ε a random env action (reduced), else the argmax of Q.
 
         Returns the env action to play (for Pong with reduced actions: 0, 3 or 2). The greedy
-        choice asks `network`, by default the acting network (q_actor, see `overlap`).
+        choice asks `network`, by default the acting network (q_actor, see `overlap`). The coin
+        is the agent's own generator unless `coin` is given (evaluation brings its own).
         """
-        if self._rng.random() < epsilon:
+        coin = self._rng if coin is None else coin
+        if coin.random() < epsilon:
             return self.map_env_action(int(env.action_space.sample()))
         network = self.q_actor if network is None else network
         with torch.inference_mode():
@@ -315,6 +317,11 @@ class AgentDQN:
             raise ValueError("train: steps and episodes must be >= 0")
         last_step = self.step + steps if steps is not None else math.inf
         last_episode = self.episode + episodes if episodes is not None else math.inf
+        # Updates start once the step counter has passed learning_starts *and* the buffer holds
+        # that many transitions: a resumed run whose buffer could not be saved plays (at its
+        # current ε, learning nothing) until the buffer is refilled, instead of learning from
+        # the handful of transitions of its first episode.
+        warm = min(c.learning_starts, replay_buffer.size // 2)
         per_step_epsilon = c.epsilon_schedule == "linear"
         sync_in_steps = c.target_update_unit == "steps"
         if self._flush_denormal:  # again: this thread may not be the one that built the agent
@@ -343,7 +350,8 @@ class AgentDQN:
                     self.frames += self._count_frames(info)
                     total_reward += float(reward)
                     loss = None
-                    if self.step > c.learning_starts and self.step % c.train_frequency == 0:
+                    if (self.step > c.learning_starts and self.step % c.train_frequency == 0
+                            and len(replay_buffer) >= warm):
                         loss = self._learn(replay_buffer, loss_func)
                         if loss is not None:
                             loss_sum += loss
@@ -394,12 +402,7 @@ class AgentDQN:
                 watch(env)
             total = 0.0
             while True:
-                if coin is None:
-                    action = self.select_action(env, epsilon, state, latest)
-                elif coin.random() < epsilon:
-                    action = self.map_env_action(int(env.action_space.sample()))
-                else:
-                    action = self.select_action(env, 0.0, state, latest)
+                action = self.select_action(env, epsilon, state, latest, coin)
                 state, reward, terminated, truncated, _ = env.step(action)
                 total += float(reward)
                 if watch:

@@ -95,6 +95,17 @@ class Config:
     total_steps: int = _field(0, "training budget in agent steps (0 = use episodes)", low=0)
     checkpoint_min_episodes: int = _field(500, "no 'best' checkpoint before this many episodes", low=0)
     log_interval: int = _field(500, "episodes between log lines", low=1)
+    # --- evaluation during training (the paper's protocol) ---
+    eval_interval: int = _field(0, "agent steps between evaluations on a separate env "
+                                "(0 = none; then `best` follows the training return)", low=0)
+    eval_episodes: int = _field(10, "episodes per evaluation", low=1, high=1000)
+    eval_epsilon: float = _field(0.05, "ε while evaluating (the paper's 0.05; 0 makes every "
+                                 "greedy game of a deterministic pipeline the same game)",
+                                 low=0, high=1)
+    # --- what a run keeps on disk ---
+    replay_save_mb: int = _field(4096, "save the replay buffer beside `last` when it takes at "
+                                 "most this many MiB (0 = never; a resumed run then plays "
+                                 "until it holds learning_starts transitions again)", low=0)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -127,6 +138,28 @@ class Config:
     def help_lines(cls) -> list[tuple[str, str]]:
         """(key, help) pairs in declaration order, for `--help` texts and the UI."""
         return [(f.name, f.metadata["help"]) for f in dataclasses.fields(cls)]
+
+
+def check_combination(config: Config) -> None:
+    """Refuse pipeline / network / replay combinations that would build a wrong agent.
+
+    The one place that knows which parts fit together; ConfigError names the pair. Called
+    where a config becomes an env plus an agent (training, `palace train`); a demo that
+    builds a tiny agent by hand (an MLP on made-up vectors) is not an env's agent.
+    """
+    if config.pipeline == "vector" and config.network == "cnn":
+        raise ConfigError("network cnn needs image observations; pipeline 'vector' gives a "
+                          "vector: use --set network=mlp")
+    if config.pipeline != "vector" and config.network == "mlp":
+        raise ConfigError(f"network mlp takes vector observations; pipeline {config.pipeline!r} "
+                          "gives 84x84 image stacks: use --set network=cnn")
+    if config.replay == "frames" and config.pipeline != "atari":
+        # The frame buffer stores one new frame per step and rebuilds a state from the last
+        # `concatenate` slots: right only when consecutive states share all but one frame.
+        raise ConfigError(f"replay 'frames' needs consecutive states that share all but one "
+                          f"frame (pipeline 'atari'); pipeline {config.pipeline!r} makes "
+                          f"{'a vector' if config.pipeline == 'vector' else 'four new frames'} "
+                          "per step: use replay=uniform or binary")
 
 
 _HINTS: dict[str, Any] = {}
@@ -249,8 +282,14 @@ NATURE = Config(
     max_grad_norm=10.0, target_update_interval=1_000, target_update_unit="steps",
     joined_done=False, epsilon_schedule="linear", epsilon_start=1.0, epsilon_min=0.01,
     epsilon_decay_steps=100_000, episodes=0, total_steps=10_000_000,
-    checkpoint_min_episodes=20, log_interval=10,
+    checkpoint_min_episodes=20, log_interval=10, eval_interval=100_000,
 )
+
+# The run shipped with the palace (docs/RESULTS.md): `nature`, with updates starting after
+# 10k random-ish steps (Lapan's and Dopamine's practice; 2k started learning from a buffer of
+# a few games) and an evaluation every 50k steps, so the curve says when it passes 0 and +18.
+PONG = dataclasses.replace(NATURE, preset="pong", learning_starts=10_000, eval_interval=50_000,
+                           total_steps=1_000_000)
 
 # CartPole, starting from CleanRL's dqn.py values with a faster ε and an earlier start so it
 # solves the task well within 100k steps (CleanRL: ε over 250k steps, learning_starts 10k).
@@ -267,7 +306,7 @@ CARTPOLE = Config(
     total_steps=100_000, checkpoint_min_episodes=20, log_interval=20,
 )
 
-PRESETS: dict[str, Config] = {"seed": SEED, "nature": NATURE, "cartpole": CARTPOLE}
+PRESETS: dict[str, Config] = {"seed": SEED, "nature": NATURE, "pong": PONG, "cartpole": CARTPOLE}
 
 
 def get_preset(name: str) -> Config:

@@ -46,10 +46,20 @@ class BackgroundLearner:
 
     def wait(self) -> bool:
         """Join the update in flight (re-raising its error); True if there was one."""
-        future, self._in_flight = self._in_flight, None
+        future = self._in_flight
         if future is None:
             return False
-        self._loss = future.result()
+        try:
+            loss = future.result()
+        except BaseException:
+            # Interrupted while waiting (a KeyboardInterrupt raised in this thread by a
+            # signal): the update still runs, so it stays in flight and the next wait joins it.
+            # Otherwise the update itself failed: it is over, and its error goes up.
+            if future.done():
+                self._in_flight = None
+            raise
+        self._in_flight = None
+        self._loss = loss
         return True
 
     def take_loss(self) -> float | None:

@@ -269,13 +269,10 @@ class BinaryReplayBuffer:
 
 
 def _atomic_save(payload: dict[str, Any], path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        torch.save(payload, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    # The checkpoint's writer: an unpredictable temp name in the same folder, fsync, rename.
+    from dqn.checkpoint import write_atomic
+
+    write_atomic(path, payload)
 
 
 def _load(path: Path, kind: str) -> dict[str, Any]:

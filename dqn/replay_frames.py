@@ -227,14 +227,15 @@ class FrameReplayBuffer:
 
     # ---- files ----
     def save(self, file_path: str | os.PathLike) -> None:
-        """Write the buffer to one file, atomically."""
+        """Write the buffer to one file, atomically (only the slots written so far)."""
+        filled = min(self.written, self.size)
         payload: dict[str, Any] = {
             "format": _FORMAT, "version": _VERSION, "kind": "frames",
             "size": self.size, "stack": self.stack, "frame_shape": list(self.frame_shape),
             "batch_size": self.batch_size, "pos": self.pos, "written": self.written,
             "count": self.count, "rng_state": self.rng.bit_generator.state,
             "last_next": self._last_next,
-            **{name: getattr(self, name).clone() for name in _FIELDS},
+            **{name: getattr(self, name)[:filled].clone() for name in _FIELDS},
         }
         _atomic_save(payload, Path(file_path))
 
@@ -246,13 +247,16 @@ class FrameReplayBuffer:
         try:
             buffer = cls(int(data["size"]), data["frame_shape"], int(data["stack"]),
                          int(data["batch_size"]), device, map_env2model, seed=0)
+            buffer.pos, buffer.written = int(data["pos"]), int(data["written"])
+            if buffer.written < 0 or buffer.pos != buffer.written % buffer.size:
+                raise ValueError("write position and count disagree")
+            filled = min(buffer.written, buffer.size)
             for name in _FIELDS:
-                stored, target = data[name], getattr(buffer, name)
+                stored, target = data[name], getattr(buffer, name)[:filled]
                 if not isinstance(stored, Tensor) or stored.shape != target.shape \
                         or stored.dtype != target.dtype:
                     raise ValueError(f"field {name!r} has the wrong shape or dtype")
                 target.copy_(stored)
-            buffer.pos, buffer.written = int(data["pos"]), int(data["written"])
             buffer.count = int(buffer.valid.sum())
             if buffer.count != int(data["count"]) or not 0 <= buffer.pos < buffer.size:
                 raise ValueError("counters do not match the stored slots")

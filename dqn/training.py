@@ -10,9 +10,18 @@ Choices, written down:
   checkpoint counts finished episodes only, its steps and transitions are kept. The resumed run
   starts a new episode.
 - The replay buffer is saved next to `last` as `replay-<step>.pt` when it takes at most
-  `MAX_SAVED_BUFFER_BYTES` (CartPole always; the article's 50,000 Pong states never: 2.8 GB).
-  Otherwise a resumed run refills it with `fill` (random play, `fill_percent` of it), as a
-  fresh run does.
+  `replay_save_mb` MiB (default 4 GiB: CartPole's, the `nature` frame buffer's 0.7 GB; not the
+  article's 50,000 full Pong stacks, 2.8 GB... unless asked). A big buffer makes `last` slow
+  to write, so `last` is then written less often: never more than 1/40 of the run's time goes
+  into saving (at least every `LAST_EVERY_S` seconds otherwise).
+  When the buffer was not saved (too big, lost or damaged), a resumed run refills it before
+  learning again: with `fill` (random play, `fill_percent` of it) when the config fills, and
+  in any case updates wait until the buffer holds `learning_starts` transitions, played by
+  the current ε-greedy policy.
+- With `eval_interval` > 0, every `eval_interval` agent steps the agent plays `eval_episodes`
+  episodes on a separate env at ε = `eval_epsilon` (the paper: 0.05, with random no-op
+  starts), learning nothing, and `best` is the checkpoint with the best evaluation mean.
+  Without it, `best` follows the mean training return of the last `BEST_WINDOW` episodes.
 - RNG states (the agent's ε coin, the env and its action space) are saved with `last`, so a
   CartPole run stopped at an episode end and resumed continues exactly as if never stopped.
   ALE's emulator keeps a random state of its own, so a resumed Pong run is close, not equal.
@@ -37,15 +46,15 @@ import torch
 
 from dqn.agent import AgentDQN
 from dqn.checkpoint import CheckpointError, agent_from_payload, load_checkpoint, save_checkpoint
-from dqn.config import Config, ConfigError
+from dqn.config import Config, ConfigError, check_combination
 from dqn.envs import make_env
 from dqn.events import EpisodeEvent, StepEvent
 from dqn.replay import ReplayFileError, build_replay_buffer
 from dqn.seeding import set_config_seed
 
 LAST_EVERY_S = 30.0
+SAVE_SHARE = 1 / 40  # at most this share of the run's time goes into writing `last`
 BEST_WINDOW = 10
-MAX_SAVED_BUFFER_BYTES = 256 * 2**20
 LAST, BEST = "last", "best"
 
 
@@ -65,7 +74,25 @@ class SaveEvent(NamedTuple):
     episode: int
 
 
-Event = StepEvent | EpisodeEvent | FillEvent | SaveEvent
+class EvalEvent(NamedTuple):
+    """An evaluation during training: `returns` of its episodes, played at `epsilon`."""
+
+    step: int
+    episode: int
+    returns: list[float]
+    epsilon: float
+    seconds: float
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.returns))
+
+    @property
+    def std(self) -> float:
+        return float(np.std(self.returns))
+
+
+Event = StepEvent | EpisodeEvent | FillEvent | SaveEvent | EvalEvent
 
 
 def buffer_bytes(replay_buffer: Any) -> int:
@@ -119,7 +146,10 @@ class TrainingSession:
     finished_episodes: int = 0
     needs_fill: bool = True
     saved_buffer: bool = False
+    eval_env: gym.Env | None = None
     _last_saved_at: float = field(default_factory=time.monotonic)
+    _save_every_s: float = LAST_EVERY_S
+    _saved_once: bool = False
 
     # ---- checkpoints ----
     def _extra(self) -> dict[str, Any]:
@@ -143,8 +173,9 @@ class TrainingSession:
         """Write the replay buffer (when small) and then `last`, which names that buffer file."""
         extra = self._extra()
         extra["rng"] = _rng_states(self.agent, self.env)
+        started = time.monotonic()
         old = sorted(self.run_dir.glob("replay-*.pt"))
-        if buffer_bytes(self.replay_buffer) <= MAX_SAVED_BUFFER_BYTES:
+        if buffer_bytes(self.replay_buffer) <= self.config.replay_save_mb * 2**20:
             name = f"replay-{self.agent.step}.pt"
             self.replay_buffer.save(self.run_dir / name)
             extra["replay_file"] = name
@@ -153,11 +184,15 @@ class TrainingSession:
         for stale in old:  # only now: until `last` names the new file, the old one is in use
             if stale.name != extra.get("replay_file"):
                 stale.unlink(missing_ok=True)
-        self._last_saved_at = time.monotonic()
+        self._last_saved_at = now = time.monotonic()
+        self._save_every_s = max(LAST_EVERY_S, (now - started) / SAVE_SHARE)
+        self._saved_once = True
         return SaveEvent(LAST, path, self.agent.step, self.finished_episodes)
 
     def _maybe_best(self, total_reward: float) -> SaveEvent | None:
         self.recent_returns.append(total_reward)
+        if self.config.eval_interval > 0:
+            return None  # `best` follows the evaluations
         if self.finished_episodes < max(1, self.config.checkpoint_min_episodes):
             return None
         mean = float(np.mean(self.recent_returns))
@@ -166,6 +201,36 @@ class TrainingSession:
         self.best_mean_return = mean
         path = self._save(BEST, {**self._extra(), "mean_return": mean, "window": BEST_WINDOW})
         return SaveEvent(BEST, path, self.agent.step, self.finished_episodes)
+
+    # ---- evaluation ----
+    def evaluate_now(self) -> EvalEvent:
+        """Play `eval_episodes` at `eval_epsilon` on the evaluation env (made once)."""
+        c = self.config
+        if self.eval_env is None:
+            self.eval_env = make_env(c)
+        started = time.monotonic()
+        # A seed of its own per evaluation (the run's seed and the step): reproducible games,
+        # different from one evaluation to the next, and no draw from the training streams.
+        seed = 1_000_000 * (c.seed + 1) + self.agent.step
+        result = evaluate(self.agent, self.eval_env, c.eval_episodes, c.eval_epsilon, seed=seed)
+        return EvalEvent(self.agent.step, self.finished_episodes, result.returns,
+                         c.eval_epsilon, time.monotonic() - started)
+
+    def _best_from_eval(self, event: EvalEvent) -> SaveEvent | None:
+        if event.mean <= self.best_mean_return:
+            return None
+        self.best_mean_return = event.mean
+        path = self._save(BEST, {**self._extra(), "mean_return": event.mean,
+                                 "eval_returns": list(event.returns),
+                                 "eval_epsilon": event.epsilon})
+        return SaveEvent(BEST, path, self.agent.step, self.finished_episodes)
+
+    def close(self) -> None:
+        """Close the envs (training and evaluation)."""
+        self.env.close()
+        if self.eval_env is not None:
+            self.eval_env.close()
+            self.eval_env = None
 
     # ---- the loop ----
     def events(self, should_stop: Callable[[], bool] = lambda: False) -> Iterator[Event]:
@@ -191,6 +256,7 @@ class TrainingSession:
                 return
             yield FillEvent(progress[0], target)
         self.needs_fill = False
+        every = self.config.eval_interval
         for event in self.agent.train(self.env, self.replay_buffer):
             yield event
             if isinstance(event, EpisodeEvent):
@@ -198,8 +264,16 @@ class TrainingSession:
                 best = self._maybe_best(event.total_reward)
                 if best is not None:
                     yield best
-                if time.monotonic() - self._last_saved_at >= LAST_EVERY_S:
+                # The first episode end writes `last` too: a run is resumable from then on.
+                if (not self._saved_once
+                        or time.monotonic() - self._last_saved_at >= self._save_every_s):
                     yield self.save_last()
+            elif every and isinstance(event, StepEvent) and event.step % every == 0:
+                evaluation = self.evaluate_now()
+                yield evaluation
+                best = self._best_from_eval(evaluation)
+                if best is not None:
+                    yield best
             if should_stop():
                 break
         yield self.save_last()
@@ -232,6 +306,7 @@ def prefer_one_cpu_thread(agent: AgentDQN) -> None:
 
 def _build(config: Config, run_dir: Path, device: str | torch.device | None) -> TrainingSession:
     check_device(str(device) if device is not None else config.device)
+    check_combination(config)
     set_config_seed(config.seed)
     env = make_env(config)
     agent = AgentDQN.from_env(config, env, device)

@@ -31,33 +31,77 @@ FIELDS: tuple[str, ...] = (
 )
 
 
-class MetricsLog:
-    """Appends one CSV row per finished episode, flushed at once so a crash loses nothing.
+EVAL_FIELDS: tuple[str, ...] = (
+    "step",
+    "episode",
+    "mean_return",
+    "std_return",
+    "min_return",
+    "max_return",
+    "wins",
+    "losses",
+    "epsilon",
+    "returns",
+    "seconds",
+    "wall_time",
+)
 
-    `keep_episodes` is for resume: rows of episodes after the checkpoint being resumed (written
-    before a crash that the checkpoint never saw) are dropped, so the CSV and the agent agree.
+
+class _CsvLog:
+    """Appends one flushed CSV row at a time, so a crash loses nothing already written.
+
+    `keep_upto` is for resume: rows whose `key` column is past the checkpoint being resumed
+    (written before a crash that the checkpoint never saw) are dropped, so the CSV and the
+    agent agree.
     """
 
-    def __init__(self, path: str | os.PathLike[str], keep_episodes: int | None = None) -> None:
+    fields: tuple[str, ...] = ()
+    key = ""
+
+    def __init__(self, path: str | os.PathLike[str], keep_upto: int | None = None) -> None:
         self.path = Path(path)
         kept: list[dict[str, str]] = []
-        if keep_episodes is not None and self.path.exists():
-            kept = [row for row in _read_rows(self.path) if int(row["episode"]) <= keep_episodes]
+        if keep_upto is not None and self.path.exists():
+            kept = [row for row in _read_rows(self.path, self.fields)
+                    if int(row[self.key]) <= keep_upto]
         self.wall_offset = float(kept[-1]["wall_time"]) if kept else 0.0
         # The kept rows go to a temp file that replaces the CSV whole: a crash right here
         # leaves the old CSV, never a half-written one.
         tmp = self.path.with_name(f".{self.path.name}.tmp")
         with open(tmp, "w", newline="", encoding="utf-8") as f:
-            writer = csv.DictWriter(f, fieldnames=FIELDS)
+            writer = csv.DictWriter(f, fieldnames=self.fields)
             writer.writeheader()
             writer.writerows(kept)
         os.replace(tmp, self.path)
         self._file = open(self.path, "a", newline="", encoding="utf-8")  # noqa: SIM115
-        self._writer = csv.DictWriter(self._file, fieldnames=FIELDS)
+        self._writer = csv.DictWriter(self._file, fieldnames=self.fields)
+
+    def _write_row(self, row: dict[str, Any]) -> None:
+        self._writer.writerow(row)
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> _CsvLog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class MetricsLog(_CsvLog):
+    """`metrics.csv`: one row per finished episode (FIELDS); `keep_episodes` for resume."""
+
+    fields = FIELDS
+    key = "episode"
+
+    def __init__(self, path: str | os.PathLike[str], keep_episodes: int | None = None) -> None:
+        super().__init__(path, keep_episodes)
 
     def write(self, event: Any, wall_time: float) -> None:
         """Write one `EpisodeEvent`; `wall_time` is seconds since this process started training."""
-        self._writer.writerow(
+        self._write_row(
             {
                 "episode": event.episode,
                 "step": event.step,
@@ -69,24 +113,55 @@ class MetricsLog:
                 "wall_time": f"{self.wall_offset + wall_time:.3f}",
             }
         )
-        self._file.flush()
-
-    def close(self) -> None:
-        self._file.close()
-
-    def __enter__(self) -> MetricsLog:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
-def _read_rows(path: Path) -> list[dict[str, str]]:
+class EvalLog(_CsvLog):
+    """`eval.csv`: one row per evaluation during training (EVAL_FIELDS); `keep_steps` for resume.
+
+    A win is an episode with a positive return (in Pong: the agent reached 21 first).
+    """
+
+    fields = EVAL_FIELDS
+    key = "step"
+
+    def __init__(self, path: str | os.PathLike[str], keep_steps: int | None = None) -> None:
+        super().__init__(path, keep_steps)
+
+    def write(self, event: Any, wall_time: float) -> None:
+        """Write one `EvalEvent`; `wall_time` as for MetricsLog."""
+        returns = [float(r) for r in event.returns]
+        self._write_row(
+            {
+                "step": event.step,
+                "episode": event.episode,
+                "mean_return": f"{np.mean(returns):.6g}",
+                "std_return": f"{np.std(returns):.6g}",
+                "min_return": f"{min(returns):g}",
+                "max_return": f"{max(returns):g}",
+                "wins": sum(r > 0 for r in returns),
+                "losses": sum(r < 0 for r in returns),
+                "epsilon": f"{event.epsilon:g}",
+                "returns": " ".join(f"{r:g}" for r in returns),
+                "seconds": f"{event.seconds:.1f}",
+                "wall_time": f"{self.wall_offset + wall_time:.3f}",
+            }
+        )
+
+
+def _read_rows(path: Path, fields: tuple[str, ...] = FIELDS) -> list[dict[str, str]]:
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
-        if reader.fieldnames is None or tuple(reader.fieldnames) != FIELDS:
-            raise ValueError(f"{path}: not a metrics.csv (header {reader.fieldnames})")
+        if reader.fieldnames is None or tuple(reader.fieldnames) != fields:
+            what = "metrics.csv" if fields == FIELDS else "eval.csv"
+            raise ValueError(f"{path}: not a {what} (header {reader.fieldnames})")
         return list(reader)
+
+
+def read_eval(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """eval.csv as one float array per numeric column (`returns` left out)."""
+    rows = _read_rows(Path(path), EVAL_FIELDS)
+    return {name: np.array([float(row[name]) for row in rows])
+            for name in EVAL_FIELDS if name != "returns"}
 
 
 def read_metrics(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
@@ -129,7 +204,9 @@ def plot_metrics(
 ) -> Path:
     """Draw reward, loss and ε per episode (raw, faint, plus the moving average) into a PNG.
 
-    The PNG is written to a temporary file and renamed, so a reader never sees half an image.
+    When `eval.csv` lies beside the CSV, a fourth panel shows the evaluation mean ± std per
+    agent step. The PNG is written to a temporary file and renamed, so a reader never sees
+    half an image.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -138,9 +215,14 @@ def plot_metrics(
     episodes = metrics["episode"]
     window = smoothing_window(len(episodes)) if window is None else window
     window = max(1, min(window, len(episodes)))
-    fig = Figure(figsize=(15, 4.2), layout="constrained")
+    eval_path = Path(csv_path).with_name("eval.csv")
+    evaluations = read_eval(eval_path) if eval_path.is_file() else None
+    n_panels = 3 if evaluations is None else 4
+    fig = Figure(figsize=(5 * n_panels, 4.2), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(1, 3)
+    axes = list(fig.subplots(1, n_panels))
+    if evaluations is not None:
+        _eval_panel(axes.pop(), evaluations)
     panels = (
         ("total_reward", "total reward per episode", "tab:green"),
         ("mean_loss", "mean loss per episode", "tab:red"),
@@ -167,3 +249,14 @@ def plot_metrics(
     fig.savefig(tmp, format="png", dpi=80)
     os.replace(tmp, png_path)
     return png_path
+
+
+def _eval_panel(ax: Any, evaluations: dict[str, np.ndarray]) -> None:
+    steps, mean, std = evaluations["step"], evaluations["mean_return"], evaluations["std_return"]
+    epsilon = f" (ε = {evaluations['epsilon'][-1]:g})" if len(steps) else ""
+    ax.set_title(f"evaluation mean ± std{epsilon}")
+    ax.set_xlabel("agent step")
+    ax.grid(alpha=0.3)
+    if len(steps):
+        ax.fill_between(steps, mean - std, mean + std, color="tab:purple", alpha=0.2)
+        ax.plot(steps, mean, color="tab:purple", marker="o", markersize=3, linewidth=1.8)

@@ -33,7 +33,7 @@ def _refused(capsys, argv: list[str]) -> str:
     (["--preset", "cartpole", "--steps", "many"], "--steps: expected a whole number"),
     (["--preset", "cartpole", "--episodes", "-1"], "--episodes: must be at least 1"),
     (["--preset", "cartpole", "--steps", "10", "--episodes", "2"], "not both"),
-    (["--preset", "pacman"], "unknown preset 'pacman'; presets: seed, nature, cartpole"),
+    (["--preset", "pacman"], "unknown preset 'pacman'; presets: seed, nature, pong, cartpole"),
     (["--steps", "10"], "--preset is required"),
     (["--preset", "cartpole", "--set", "gama=0.9"], "unknown config key 'gama'"),
     (["--preset", "cartpole", "--set", "gamma=high"], "gamma: cannot read 'high'"),

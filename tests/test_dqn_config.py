@@ -39,7 +39,7 @@ def test_cartpole_preset_uses_an_mlp_within_100k_steps():
 
 
 def test_unknown_preset_lists_the_presets():
-    with pytest.raises(ConfigError, match="seed, nature, cartpole"):
+    with pytest.raises(ConfigError, match="seed, nature, pong, cartpole"):
         get_preset("atari")
 
 

@@ -3,10 +3,13 @@
 Every argument is checked before torch is imported, so a typo costs nothing. The run folder gets:
     config.json   every hyperparameter of the run (the preset + --seed + --set + budget)
     metrics.csv   one row per finished episode (palace.runlog.FIELDS)
-    metrics.png   reward, loss and ε per episode, smoothed with a moving average
-    last          the newest checkpoint (rewritten about every 30 s, at the end and on Ctrl-C)
-    best          the checkpoint with the best mean return over the last 10 episodes
-    replay-<step>.pt  the replay buffer `last` names, when it is small (see dqn.training)
+    eval.csv      one row per evaluation during training (eval_interval > 0)
+    metrics.png   reward, loss and ε per episode, smoothed, and the evaluations
+    last          the newest checkpoint (about every 30 s, less often with a big replay
+                  buffer; at the end, on Ctrl-C and on SIGTERM)
+    best          the checkpoint with the best evaluation mean (or, without evaluations,
+                  the best mean return over the last 10 episodes)
+    replay-<step>.pt  the replay buffer `last` names (up to replay_save_mb, see dqn.training)
 """
 
 from __future__ import annotations
@@ -30,15 +33,18 @@ HELP = "train a DQN agent (progress bar, metrics.csv, metrics.png, checkpoints l
 
 
 EPILOG = """\
-The run folder gets config.json, metrics.csv (one row per episode), metrics.png (reward,
-loss and ε, smoothed), and the checkpoints `last` (about every 30 s, at the end and on
-Ctrl-C) and `best` (best mean return of the last 10 episodes, from checkpoint_min_episodes
-on). Ctrl-C stops at the next step, saves `last` and exits with code 130; an episode cut
-short is not counted. The replay buffer is saved next to `last` when it is at most 256 MiB
-(CartPole); otherwise --resume refills it by random play (fill_percent).
+The run folder gets config.json, metrics.csv (one row per episode), eval.csv (one row per
+evaluation: every eval_interval steps, eval_episodes games at eval_epsilon), metrics.png
+(reward, loss, ε and the evaluations), and the checkpoints `last` (about every 30 s, at the
+end, on Ctrl-C and on SIGTERM) and `best` (best evaluation mean; without evaluations, best
+mean return of the last 10 episodes from checkpoint_min_episodes on). Ctrl-C stops at the
+next step, saves `last` and exits with code 130; an episode cut short is not counted. The
+replay buffer is saved next to `last` when it takes at most replay_save_mb MiB (4096 by
+default), so --resume continues the same run; otherwise the resumed run refills it first.
 
 examples:
   palace train --preset cartpole
+  palace train --preset pong --run-dir ~/runs/pong      (the shipped agent's run; hours)
   palace train --preset seed --episodes 50 --set batch_size=32 --run-dir runs/pong
   palace train --resume runs/pong --episodes 100
   palace eval runs/pong/best --episodes 5 --gif pong.gif
@@ -52,7 +58,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     # ("palace: error: ...") rather than argparse's usage dump.
     parser.add_argument("--preset", metavar="NAME",
                         help="hyperparameter preset: seed (the article's Pong), nature (the "
-                        "paper's Pong pipeline) or cartpole (learns in minutes)")
+                        "paper's Pong pipeline), pong (nature as the shipped agent was "
+                        "trained) or cartpole (learns in minutes)")
     parser.add_argument("--steps", metavar="N",
                         help="train until the run has taken N agent steps in total")
     parser.add_argument("--episodes", metavar="N",
@@ -118,7 +125,7 @@ def _default_run_dir(preset: str) -> Path:
 
 def validate(args: argparse.Namespace) -> TrainPlan:
     """Check the arguments and build the run's config; refuse with a PalaceError (one line)."""
-    from dqn.config import Config, ConfigError, get_preset
+    from dqn.config import Config, ConfigError, check_combination, get_preset
 
     if args.steps is not None and args.episodes is not None:
         raise PalaceError("give --steps or --episodes, not both")
@@ -154,13 +161,14 @@ def validate(args: argparse.Namespace) -> TrainPlan:
         return TrainPlan(config=config, run_dir=run_dir, resume=True)
 
     if not args.preset:
-        raise PalaceError("--preset is required (seed, nature or cartpole), or --resume DIR")
+        raise PalaceError("--preset is required (seed, nature, pong or cartpole), or --resume DIR")
     try:
         config = get_preset(args.preset)
         overrides = _parse_overrides(args.overrides)
         if args.seed is not None:
             overrides["seed"] = args.seed
         config = config.with_overrides({**overrides, **budget, **device})
+        check_combination(config)
     except ConfigError as exc:
         raise PalaceError(f"{exc}") from None
     run_dir = Path(args.run_dir) if args.run_dir else _default_run_dir(config.preset)
@@ -181,6 +189,8 @@ class _StopRequest:
 
     def __enter__(self) -> _StopRequest:
         self._previous = signal.signal(signal.SIGINT, self._handle)
+        # SIGTERM (a logout, `kill`, a session ending) stops the same way: `last` saved.
+        self._previous_term = signal.signal(signal.SIGTERM, self._handle)
         return self
 
     def _handle(self, signum: int, frame: Any) -> None:
@@ -190,6 +200,7 @@ class _StopRequest:
 
     def __exit__(self, *exc: object) -> None:
         signal.signal(signal.SIGINT, self._previous)
+        signal.signal(signal.SIGTERM, self._previous_term)
 
     def __call__(self) -> bool:
         return self.requested
@@ -207,8 +218,8 @@ def run(args: argparse.Namespace) -> int:
     from dqn.checkpoint import CheckpointError
     from dqn.config import ConfigError
     from dqn.events import EpisodeEvent, StepEvent
-    from dqn.training import FillEvent, SaveEvent, new_session, resume_session
-    from palace.runlog import MetricsLog, plot_metrics
+    from dqn.training import EvalEvent, FillEvent, SaveEvent, new_session, resume_session
+    from palace.runlog import EvalLog, MetricsLog, plot_metrics
 
     config, run_dir = plan.config, plan.run_dir
     console = Console(stderr=True)
@@ -229,7 +240,7 @@ def run(args: argparse.Namespace) -> int:
     unit = "steps" if by_steps else "episodes"
     done_so_far = agent.step if by_steps else session.finished_episodes
     if plan.resume and done_so_far >= total:
-        session.env.close()
+        session.close()
         print(f"{run_dir} is already at {done_so_far} {unit} (budget {total}); nothing to do. "
               f"Give a larger --{unit} to train on.", flush=True)
         return 0
@@ -250,6 +261,8 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     speed_mark = (started, agent.step)
     best_saves = 0
+    eval_log = EvalLog(run_dir / "eval.csv", keep_steps=agent.step if plan.resume else 0) \
+        if config.eval_interval > 0 else None
     with _StopRequest() as stop, MetricsLog(metrics_path, keep_episodes=session.finished_episodes
                                             if plan.resume else 0) as log, progress:
         task = progress.add_task(unit, total=total, completed=done_so_far, **fields)
@@ -277,6 +290,14 @@ def run(args: argparse.Namespace) -> int:
                                   f"{event.total_reward:g} · loss {_fmt(event.mean_loss)} · "
                                   f"ε {event.epsilon:.3f} · frames {event.frames}",
                                   highlight=False)
+            elif isinstance(event, EvalEvent):
+                if eval_log is not None:
+                    eval_log.write(event, time.monotonic() - started)
+                wins = sum(r > 0 for r in event.returns)
+                console.print(f"evaluation at step {event.step}: mean return {event.mean:.2f} ± "
+                              f"{event.std:.2f} over {len(event.returns)} episodes at ε = "
+                              f"{event.epsilon:g} ({wins} won, {len(event.returns) - wins} not; "
+                              f"{event.seconds:.0f} s)", highlight=False)
             elif isinstance(event, FillEvent):
                 if fill_task is None:
                     fill_task = progress.add_task("fill", total=event.target, **fields)
@@ -285,12 +306,21 @@ def run(args: argparse.Namespace) -> int:
                 best_saves += event.kind == "best"
                 if event.kind == "last" and metrics_path.stat().st_size > 0:
                     _plot(plot_metrics, metrics_path, png_path, config.preset)
+    if eval_log is not None:
+        eval_log.close()
     _plot(plot_metrics, metrics_path, png_path, config.preset)
-    session.env.close()
+    session.close()
     elapsed = time.monotonic() - started
-    best = (f"best mean return {session.best_mean_return:.1f} (last {len(session.recent_returns)}"
-            f" episodes) in {run_dir / 'best'}" if best_saves or (run_dir / "best").exists()
-            else f"no `best` yet (written from episode {config.checkpoint_min_episodes})")
+    if config.eval_interval > 0:
+        best = (f"best evaluation mean {session.best_mean_return:.2f} in {run_dir / 'best'}"
+                if best_saves or (run_dir / "best").exists()
+                else f"no `best` yet (written at the first evaluation, step "
+                     f"{config.eval_interval})")
+    else:
+        best = (f"best mean return {session.best_mean_return:.1f} (last "
+                f"{len(session.recent_returns)} episodes) in {run_dir / 'best'}"
+                if best_saves or (run_dir / "best").exists()
+                else f"no `best` yet (written from episode {config.checkpoint_min_episodes})")
     print(f"{agent.step} steps, {session.finished_episodes} episodes, {elapsed:.1f} s; {best}",
           flush=True)
     if stop.requested:

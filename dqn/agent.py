@@ -22,7 +22,7 @@ from dqn.config import Config
 from dqn.events import EpisodeEvent, StepEvent
 from dqn.network import build_network
 from dqn.overlap import BackgroundLearner
-from dqn.replay import Experience
+from dqn.replay_base import Experience, ReplayMemory
 from dqn.schedules import exponential_epsilon, linear_epsilon
 
 
@@ -157,7 +157,7 @@ class AgentDQN:
         return self.map_model_action(model_action)
 
     # ---- learning ----
-    def _train_q_online(self, replay_buffer: Any, loss_func: nn.Module | None = None) -> float | None:
+    def _train_q_online(self, replay_buffer: ReplayMemory, loss_func: nn.Module | None = None) -> float | None:
         """One gradient step on a sampled batch; returns the loss, or None if the buffer is short.
 
         y = r + γ · max_a′ Q_target(s′, a′) · (1 − done),  ŷ = Q_online(s, a).
@@ -167,7 +167,7 @@ class AgentDQN:
         self.wait_for_learner()
         return self._gradient_step(*self._sample_targets(replay_buffer), loss_func)
 
-    def _sample_targets(self, replay_buffer: Any) -> tuple[Tensor, Tensor, Tensor]:
+    def _sample_targets(self, replay_buffer: ReplayMemory) -> tuple[Tensor, Tensor, Tensor]:
         """A sampled batch's states, actions and Bellman targets y (from q_target, no grad)."""
         states, actions, rewards, next_states, done = replay_buffer.sample_batch()
         with torch.no_grad():
@@ -188,7 +188,7 @@ class AgentDQN:
         self.optimizer.step()
         return float(loss.detach())
 
-    def _learn(self, replay_buffer: Any, loss_func: nn.Module | None) -> float | None:
+    def _learn(self, replay_buffer: ReplayMemory, loss_func: nn.Module | None) -> float | None:
         """The training step's update: in place, or (overlap) handed to the learner thread.
 
         With overlap, the returned loss is the previous update's (the one that just finished).
@@ -273,7 +273,7 @@ class AgentDQN:
         # config keeps the article's joined done.
         return bool(terminated or truncated) if self.config.joined_done else bool(terminated)
 
-    def fill(self, env: gym.Env, replay_buffer: Any, percent: float = 100.0,
+    def fill(self, env: gym.Env, replay_buffer: ReplayMemory, percent: float = 100.0,
              progress: Callable[[int, int], None] | None = None) -> int:
         """Store random transitions until `percent` of the buffer's capacity is filled.
 
@@ -299,7 +299,7 @@ class AgentDQN:
                     break
         return stored
 
-    def train(self, env: gym.Env, replay_buffer: Any, steps: int | None = None,
+    def train(self, env: gym.Env, replay_buffer: ReplayMemory, steps: int | None = None,
               episodes: int | None = None, loss_func: nn.Module | None = None,
               ) -> Iterator[StepEvent | EpisodeEvent]:
         """Train for `steps` more agent steps or `episodes` more episodes, yielding events.

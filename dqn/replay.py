@@ -11,50 +11,31 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import torch
 from torch import Tensor
 
 from dqn.actions import identity_action
+from dqn.replay_base import (
+    FORMAT,
+    VERSION,
+    Batch,
+    Experience,
+    ReplayFileError,
+    ReplayMemory,
+    _action_table,
+    _seed_from_global,
+    load_file,
+    save_file,
+)
+from dqn.replay_frames import FrameReplayBuffer
 
-_FORMAT = "dqn-palace/replay-buffer"
-_VERSION = 1
+__all__ = ["Batch", "BinaryReplayBuffer", "Experience", "ReplayBuffer", "ReplayFileError",
+           "ReplayMemory", "build_replay_buffer"]
+
 _FIELDS = ("states", "actions", "rewards", "next_states", "done")
-
-
-class ReplayFileError(ValueError):
-    """A replay buffer file that is missing, corrupt or not a replay buffer."""
-
-
-class Experience(NamedTuple):
-    """One transition: s, a, r, s′ and whether s′ ended the episode (for the Bellman mask)."""
-
-    state: Any  # uint8 [4, 84, 84] (torch or numpy), or float32 [obs] for vector envs
-    action: int  # the env action that was played
-    reward: float
-    next_state: Any
-    done: bool
-
-
-Batch = tuple[Tensor, Tensor, Tensor, Tensor, Tensor]
-
-
-def _action_table(map_env2model: Callable[[int], int]) -> Tensor:
-    # Actions are stored as uint8, so 256 entries cover every storable action; -1 = invalid.
-    table = torch.full((256,), -1, dtype=torch.long)
-    for env_action in range(256):
-        try:
-            table[env_action] = int(map_env2model(env_action))
-        except (ValueError, KeyError, IndexError):
-            pass
-    return table
-
-
-def _seed_from_global() -> int:
-    # Drawn from numpy's global RNG, so set_config_seed(seed) fixes the buffer's sampling too.
-    return int(np.random.randint(0, 2**31 - 1))
 
 
 class ReplayBuffer:
@@ -120,7 +101,7 @@ class ReplayBuffer:
         actions = self._model_action[self.actions[positions].long()].to(device)
         rewards = self.rewards[positions].to(device)
         done = self.done[positions].to(device)
-        return states, actions, rewards, next_states, done
+        return Batch(states, actions, rewards, next_states, done)
 
     def sample_batch(self, batch_size: int | None = None) -> Batch:
         """(states, actions, rewards, next_states, done), float states in [0, 1], long actions."""
@@ -138,11 +119,16 @@ class ReplayBuffer:
     def __len__(self) -> int:
         return self.count
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the buffer's tensors (preallocated: the same when empty)."""
+        return sum(getattr(self, name).nbytes for name in _FIELDS)
+
     # ---- files ----
     def _payload(self) -> dict[str, Any]:
         n = self.count  # slots past `count` were never written: leave them out of the file
         return {
-            "format": _FORMAT, "version": _VERSION, "kind": "uniform",
+            "format": FORMAT, "version": VERSION, "kind": "uniform",
             "size": self.size, "batch_size": self.batch_size, "pos": self.pos, "count": n,
             "state_shape": list(self.state_shape), "state_dtype": str(self.state_dtype),
             "rng_state": self.rng.bit_generator.state,
@@ -151,7 +137,7 @@ class ReplayBuffer:
 
     def save(self, file_path: str | os.PathLike) -> None:
         """Write the buffer to one file (atomically: a crash never leaves half a file)."""
-        _atomic_save(self._payload(), Path(file_path))
+        save_file(self._payload(), Path(file_path))
 
     @classmethod
     def _from_payload(cls, data: dict[str, Any], where: str, device: torch.device | str,
@@ -180,7 +166,7 @@ class ReplayBuffer:
     def from_file(cls, file_path: str | os.PathLike, device: torch.device | str = "cpu",
                   map_env2model: Callable[[int], int] = identity_action) -> ReplayBuffer:
         """Load a buffer written by `save`; a missing, corrupt or foreign file raises ReplayFileError."""
-        data = _load(Path(file_path), "uniform")
+        data = load_file(Path(file_path), "uniform")
         return cls._from_payload(data, str(file_path), device, map_env2model)
 
 
@@ -231,7 +217,7 @@ class BinaryReplayBuffer:
             other_n = batch_size - win_n
         win = self.win_replay_buffer.sample_batch(win_n)
         other = self.other_replay_buffer.sample_batch(other_n)
-        return tuple(torch.cat([w, o]) for w, o in zip(win, other, strict=True))  # type: ignore[return-value]
+        return Batch(*(torch.cat([w, o]) for w, o in zip(win, other, strict=True)))
 
     def enough(self) -> bool:
         """True only when both sides can give their half of a batch."""
@@ -244,17 +230,21 @@ class BinaryReplayBuffer:
     def __len__(self) -> int:
         return len(self.win_replay_buffer) + len(self.other_replay_buffer)
 
+    @property
+    def nbytes(self) -> int:
+        return self.win_replay_buffer.nbytes + self.other_replay_buffer.nbytes
+
     def save(self, file_path: str | os.PathLike) -> None:
         """Both sides in one file (atomically)."""
-        payload = {"format": _FORMAT, "version": _VERSION, "kind": "binary", "delta": self.delta,
+        payload = {"format": FORMAT, "version": VERSION, "kind": "binary", "delta": self.delta,
                    "win": self.win_replay_buffer._payload(),
                    "other": self.other_replay_buffer._payload()}
-        _atomic_save(payload, Path(file_path))
+        save_file(payload, Path(file_path))
 
     @classmethod
     def from_file(cls, file_path: str | os.PathLike, device: torch.device | str = "cpu",
                   map_env2model: Callable[[int], int] = identity_action) -> BinaryReplayBuffer:
-        data = _load(Path(file_path), "binary")
+        data = load_file(Path(file_path), "binary")
         where = str(file_path)
         win = ReplayBuffer._from_payload(data.get("win"), where, device, map_env2model)
         other = ReplayBuffer._from_payload(data.get("other"), where, device, map_env2model)
@@ -266,32 +256,6 @@ class BinaryReplayBuffer:
         buffer.delta = float(data.get("delta", 0.0001))
         buffer.device = torch.device(device)
         return buffer
-
-
-def _atomic_save(payload: dict[str, Any], path: Path) -> None:
-    # The checkpoint's writer: an unpredictable temp name in the same folder, fsync, rename.
-    from dqn.checkpoint import write_atomic
-
-    write_atomic(path, payload)
-
-
-def _load(path: Path, kind: str) -> dict[str, Any]:
-    if not path.is_file():
-        raise ReplayFileError(f"{path}: no such replay buffer file")
-    try:
-        # weights_only: a buffer file can hold tensors and plain values, never code.
-        data = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception:  # torch raises many types for a corrupt, truncated or foreign file
-        raise ReplayFileError(f"{path}: not a readable replay buffer file "
-                              "(corrupt, truncated, or not written by ReplayBuffer.save)") from None
-    if not isinstance(data, dict) or data.get("format") != _FORMAT:
-        raise ReplayFileError(f"{path}: not a DQN Palace replay buffer file")
-    if data.get("version") != _VERSION:
-        raise ReplayFileError(f"{path}: replay buffer format version {data.get('version')!r}, "
-                              f"this code reads version {_VERSION}")
-    if data.get("kind") != kind:
-        raise ReplayFileError(f"{path}: holds a {data.get('kind')!r} buffer, expected {kind!r}")
-    return data
 
 
 def build_replay_buffer(config: Any, state_shape: Sequence[int], device: torch.device | str = "cpu",
@@ -311,8 +275,6 @@ def build_replay_buffer(config: Any, state_shape: Sequence[int], device: torch.d
     if config.replay == "frames":
         if len(tuple(state_shape)) != 3:
             raise ValueError(f"replay 'frames' needs stacked image states, got shape {tuple(state_shape)}")
-        from dqn.replay_frames import FrameReplayBuffer  # imports this module: import it late
-
         stack, *frame_shape = (int(d) for d in state_shape)
         return FrameReplayBuffer(config.buffer_size, frame_shape, stack, config.batch_size,
                                  device, map_env2model, seed=config.seed)

@@ -34,18 +34,18 @@ import torch
 from torch import Tensor
 
 from dqn.actions import identity_action
-from dqn.replay import (
+from dqn.replay_base import (
+    FORMAT,
+    VERSION,
     Batch,
     Experience,
     ReplayFileError,
     _action_table,
-    _atomic_save,
-    _load,
     _seed_from_global,
+    load_file,
+    save_file,
 )
 
-_FORMAT = "dqn-palace/replay-buffer"
-_VERSION = 1
 _FIELDS = ("frames", "actions", "rewards", "done", "seg_step", "valid")
 
 
@@ -192,7 +192,8 @@ class FrameReplayBuffer:
             pixels = windows.float().div_(255.0)  # overlapping views: read them, never write
             states, next_states = pixels[:, :-1], pixels[:, 1:]
         actions = self._model_action[self.actions[slots].long()].to(device)
-        return states, actions, self.rewards[slots].to(device), next_states, self.done[slots].to(device)
+        return Batch(states, actions, self.rewards[slots].to(device), next_states,
+                     self.done[slots].to(device))
 
     def sample_batch(self, batch_size: int | None = None) -> Batch:
         """(states, actions, rewards, next_states, done), as ReplayBuffer.sample_batch."""
@@ -230,20 +231,20 @@ class FrameReplayBuffer:
         """Write the buffer to one file, atomically (only the slots written so far)."""
         filled = min(self.written, self.size)
         payload: dict[str, Any] = {
-            "format": _FORMAT, "version": _VERSION, "kind": "frames",
+            "format": FORMAT, "version": VERSION, "kind": "frames",
             "size": self.size, "stack": self.stack, "frame_shape": list(self.frame_shape),
             "batch_size": self.batch_size, "pos": self.pos, "written": self.written,
             "count": self.count, "rng_state": self.rng.bit_generator.state,
             "last_next": self._last_next,
             **{name: getattr(self, name)[:filled].clone() for name in _FIELDS},
         }
-        _atomic_save(payload, Path(file_path))
+        save_file(payload, Path(file_path))
 
     @classmethod
     def from_file(cls, file_path: str | os.PathLike, device: torch.device | str = "cpu",
                   map_env2model: Callable[[int], int] = identity_action) -> FrameReplayBuffer:
         """Load a buffer written by `save`; anything else raises ReplayFileError."""
-        data = _load(Path(file_path), "frames")
+        data = load_file(Path(file_path), "frames")
         try:
             buffer = cls(int(data["size"]), data["frame_shape"], int(data["stack"]),
                          int(data["batch_size"]), device, map_env2model, seed=0)

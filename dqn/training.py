@@ -49,7 +49,7 @@ from dqn.checkpoint import CheckpointError, agent_from_payload, load_checkpoint,
 from dqn.config import Config, ConfigError, check_combination
 from dqn.envs import make_env
 from dqn.events import EpisodeEvent, StepEvent
-from dqn.replay import ReplayFileError, build_replay_buffer
+from dqn.replay import ReplayFileError, ReplayMemory, build_replay_buffer
 from dqn.seeding import set_config_seed
 
 LAST_EVERY_S = 30.0
@@ -95,21 +95,6 @@ class EvalEvent(NamedTuple):
 Event = StepEvent | EpisodeEvent | FillEvent | SaveEvent | EvalEvent
 
 
-def buffer_bytes(replay_buffer: Any) -> int:
-    """Bytes the buffer's tensors take (both halves of a BinaryReplayBuffer)."""
-    if hasattr(replay_buffer, "nbytes"):  # FrameReplayBuffer counts its own frames and flags
-        return int(replay_buffer.nbytes)
-    parts = [replay_buffer]
-    if hasattr(replay_buffer, "win_replay_buffer"):
-        parts = [replay_buffer.win_replay_buffer, replay_buffer.other_replay_buffer]
-    total = 0
-    for part in parts:
-        for name in ("states", "actions", "rewards", "next_states", "done"):
-            tensor = getattr(part, name)
-            total += tensor.numel() * tensor.element_size()
-    return total
-
-
 def _rng_states(agent: AgentDQN, env: gym.Env) -> dict[str, Any]:
     # Plain values only (ints, lists, dicts): weights_only loading accepts them.
     version, internal, gauss = agent._rng.getstate()
@@ -137,7 +122,7 @@ class TrainingSession:
     config: Config
     run_dir: Path
     env: gym.Env
-    replay_buffer: Any
+    replay_buffer: ReplayMemory
     agent: AgentDQN
     obs_shape: tuple[int, ...]
     n_actions: int
@@ -175,7 +160,7 @@ class TrainingSession:
         extra["rng"] = _rng_states(self.agent, self.env)
         started = time.monotonic()
         old = sorted(self.run_dir.glob("replay-*.pt"))
-        if buffer_bytes(self.replay_buffer) <= self.config.replay_save_mb * 2**20:
+        if self.replay_buffer.nbytes <= self.config.replay_save_mb * 2**20:
             name = f"replay-{self.agent.step}.pt"
             self.replay_buffer.save(self.run_dir / name)
             extra["replay_file"] = name

@@ -111,8 +111,10 @@ def test_bytes_per_transition_prediction_is_measured():
 def test_sampling_speed_compares_both_buffers_and_shows_the_deque_walk():
     blocks = run("sampling_speed", repeats=3)
     rows = table(blocks).rows
-    assert [r[0] for r in rows] == ["ReplayBuffer.sample_batch", "same tensors, index_select",
+    assert [r[0] for r in rows] == ["ReplayBuffer.sample_batch", "same tensors, tensor[index]",
                                     "deque + torch.stack"]
+    # sample_batch gathers with index_select (its _gather), not fancy indexing.
+    assert rows[0][2].startswith("index_select") and "fancy" in rows[1][2]
     assert all(r[1].endswith(" ms") for r in rows)
     series = next(b for b in blocks if isinstance(b, Series))
     assert series.x == [1_000.0, 10_000.0, 100_000.0, 1_000_000.0]

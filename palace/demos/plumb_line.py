@@ -333,17 +333,16 @@ def sampling_speed(buffer_size: Annotated[int, Range(100, 2000)] = 1000,
             done = torch.tensor([p.done for p in picks], dtype=torch.bool)
             return states, actions, rewards, next_states, done
 
-        def with_index_select() -> Any:
-            # The same preallocated tensors, gathered with index_select instead of tensor[index].
+        def with_fancy_indexing() -> Any:
+            # The same preallocated tensors, gathered with tensor[index] instead of index_select.
             index = torch.tensor(rng.sample(range(len(buffer)), batch_size))
-            states = buffer.states.index_select(0, index).float().div_(255.0)
-            next_states = buffer.next_states.index_select(0, index).float().div_(255.0)
-            actions = buffer.actions.index_select(0, index).long()
-            return (states, actions, buffer.rewards.index_select(0, index), next_states,
-                    buffer.done.index_select(0, index))
+            states = buffer.states[index].float().div_(255.0)
+            next_states = buffer.next_states[index].float().div_(255.0)
+            actions = buffer.actions[index].long()
+            return states, actions, buffer.rewards[index], next_states, buffer.done[index]
 
         tensor_s = _median_seconds(lambda: buffer.sample_batch(batch_size), repeats)
-        select_s = _median_seconds(with_index_select, repeats)
+        fancy_s = _median_seconds(with_fancy_indexing, repeats)
         deque_s = _median_seconds(from_deque, repeats)
         # Pure indexing: fetch batch_size random elements from containers of growing length.
         sizes = [1_000, 10_000, 100_000, 1_000_000]
@@ -354,11 +353,11 @@ def sampling_speed(buffer_size: Annotated[int, Range(100, 2000)] = 1000,
             index = torch.tensor(picks)
             tensor_us.append(1e6 * _median_seconds(lambda v=values, i=index: v[i], repeats))
             deque_us.append(1e6 * _median_seconds(lambda d=linked, p=picks: [d[j] for j in p], repeats))
-    timings = {"ReplayBuffer.sample_batch": tensor_s, "index_select": select_s, "the deque": deque_s}
+    timings = {"ReplayBuffer.sample_batch": tensor_s, "tensor[index]": fancy_s, "the deque": deque_s}
     return [
         Table(["buffer", "one batch (median)", "note"], [
-            ["ReplayBuffer.sample_batch", f"{tensor_s * 1000:.2f} ms", "fancy indexing, all five fields"],
-            ["same tensors, index_select", f"{select_s * 1000:.2f} ms", "all five fields, one copy each"],
+            ["ReplayBuffer.sample_batch", f"{tensor_s * 1000:.2f} ms", "index_select, all five fields"],
+            ["same tensors, tensor[index]", f"{fancy_s * 1000:.2f} ms", "fancy indexing, same fields"],
             ["deque + torch.stack", f"{deque_s * 1000:.2f} ms", "the same five fields, one by one"],
         ], title=f"A batch of {batch_size} from {buffer_size:,} Pong transitions"),
         Series([float(n) for n in sizes], {"tensor": tensor_us, "deque": deque_us},

@@ -36,15 +36,19 @@ def _refused(capsys, argv: list[str]) -> str:
 def test_eval_reports_mean_and_std_and_is_reproducible(capsys, checkpoint):
     assert main(["eval", str(checkpoint), "--episodes", "4", "--seed", "3"]) == 0
     out = capsys.readouterr().out
-    match = re.search(r"mean return (\d+\.\d\d) ± (\d+\.\d\d) over 4 episodes at ε = 0, seed 3",
-                      out)
+    # The default is the paper's protocol: ε = 0.05 (its coin seeded too: reproducible).
+    match = re.search(r"mean return (\d+\.\d\d) ± (\d+\.\d\d) over 4 episodes at ε = 0.05, "
+                      r"seed 3", out)
     assert match, out
-    returns = [float(r) for r in out.split("returns: ")[1].split(",")]
+    returns = [float(r) for r in out.split("returns: ")[1].splitlines()[0].split(",")]
     assert len(returns) == 4 and all(r >= 8 for r in returns)  # CartPole lasts ≥ 8 steps
     mean = sum(returns) / 4
     assert float(match.group(1)) == pytest.approx(mean, abs=0.006)
     assert main(["eval", str(checkpoint), "--episodes", "4", "--seed", "3"]) == 0
-    assert capsys.readouterr().out == out  # greedy + same seed: the same games
+    assert capsys.readouterr().out == out  # same seed: the same games, the same coin flips
+    wins = re.search(r"won (\d+), lost (\d+), drawn (\d+)", out)
+    assert wins and sum(int(g) for g in wins.groups()) == 4
+    assert int(wins.group(1)) == sum(r > 0 for r in returns)
 
 
 def test_eval_at_epsilon_one_plays_randomly(capsys, checkpoint):

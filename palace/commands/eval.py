@@ -18,9 +18,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a checkpoint file written by `palace train` (RUN_DIR/last or /best)")
     parser.add_argument("--episodes", metavar="N", default="10",
                         help="episodes to play (default: 10)")
-    parser.add_argument("--epsilon", metavar="E", default="0",
-                        help="chance of a random action, 0..1 (default: 0, greedy; the Nature "
-                        "paper evaluated at 0.05)")
+    parser.add_argument("--epsilon", metavar="E", default="0.05",
+                        help="chance of a random action, 0..1 (default: 0.05, the Nature "
+                        "paper's evaluation ε; with 0 a deterministic pipeline plays the same "
+                        "game every time)")
     parser.add_argument("--seed", metavar="S",
                         help="seed of the first episode's reset (default: the run's seed)")
     parser.add_argument("--gif", metavar="FILE",
@@ -147,7 +148,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"{checkpoint} ({config.preset}, step {agent.step}, episode {agent.episode}): "
           f"mean return {result.mean:.2f} ± {result.std:.2f} over {episodes} episode"
           f"{'s' if episodes != 1 else ''} at ε = {epsilon:g}, seed {seed}")
+    wins, losses = sum(r > 0 for r in result.returns), sum(r < 0 for r in result.returns)
     print(f"returns: {returns}")
+    print(f"won {wins}, lost {losses}, drawn {episodes - wins - losses} "
+          f"(a win: a positive return; in Pong, reaching 21 first)")
     if gif is not None:
         write_gif(result.frames, gif)
         print(f"wrote {gif} ({len(result.frames)} frames)")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import inspect
 import re
 import time
 from collections.abc import Callable
@@ -25,6 +26,7 @@ from palace.content import (
     PROMPT_FIELDS,
     PROMPT_KINDS,
     ROOM_FIELDS,
+    SLUG,
     TEXT_FIELDS,
     Issue,
     Palace,
@@ -33,6 +35,7 @@ from palace.content import (
     parse_palace,
     placeholder_problem,
     read_toml,
+    ref_problem,
 )
 from palace.errors import PalaceError
 from palace.live_code import compute_prediction, live_source
@@ -40,7 +43,6 @@ from palace.live_code import compute_prediction, live_source
 MIN_CARDS_PER_ROOM = 6
 MIN_PROMPTS_PER_CARD = 3
 SLOW_PREDICT_S = 1.0  # predict functions run when a prompt is shown: above this, say so
-SLUG = re.compile(r"[a-z0-9][a-z0-9-]*\Z")
 PEG_IN_TEXT = re.compile(r"([A-Za-z]+)\s*\((\d{1,2})\)")  # "binoculars of fire (84)"
 
 
@@ -96,6 +98,20 @@ def _unknown_keys(table: dict[str, Any], known: set[str], where: str,
             issues.append(Issue(shown, at(key), f"{where}: unknown key {key!r}{hint}"))
 
 
+def _foreign_function(ref: str) -> str | None:
+    """A compute reference must name a function defined in its own module: one merely imported
+    there (`palace.x:os.getcwd`, `palace.x:tempfile.mkdtemp`) is refused before it is called."""
+    from palace.live_code import resolve_ref
+
+    module_name, _, qualname = ref.partition(":")
+    func = resolve_ref(ref, what="compute")
+    if not inspect.isfunction(func) or func.__module__ != module_name \
+            or func.__qualname__ != qualname:
+        return (f"compute {ref} is not a function defined in {module_name} "
+                "(only the module's own functions are run)")
+    return None
+
+
 def _normalise(text: str) -> str:
     return " ".join(text.split())
 
@@ -115,6 +131,8 @@ class _Checker:
 
     def source(self, ref: str, path: str, line: int) -> str | None:
         """Live source of a code ref, reporting a dangling one once per place."""
+        if ref_problem(ref) is not None:
+            return None  # outside the project's packages: never imported (the loader said so)
         if ref not in self._sources:
             try:
                 self._sources[ref] = live_source(ref)
@@ -242,6 +260,8 @@ class _Checker:
     def check_demo(self, ref: str, shown: str, line: int) -> None:
         from palace.demos.base import get_demo
 
+        if ref_problem(ref) is not None:
+            return  # never imported; the loader reported it
         try:
             get_demo(ref)
         except PalaceError as exc:
@@ -314,13 +334,17 @@ class _Checker:
         from palace.content import Prompt
 
         ref = prompt.get("compute")
-        if not isinstance(ref, str):
-            return
+        if not isinstance(ref, str) or ref_problem(ref) is not None:
+            return  # the loader reported it; nothing outside the project's packages is run
         probe = Prompt(id=str(prompt.get("id")), card_id="", room_id="", kind="predict",
                        question="", compute=ref)
         self._import_engines()
         started = time.perf_counter()
         try:
+            problem = _foreign_function(ref)
+            if problem is not None:
+                self.add(shown, at("compute"), f"{where}: {problem}")
+                return
             value = compute_prediction(probe)
         except PalaceError as exc:  # it does not resolve: the message names prompt and ref
             self.add(shown, at("compute"), str(exc))

@@ -27,6 +27,16 @@ from palace.errors import PalaceError
 
 PROMPT_KINDS = ("recall", "choice", "order", "cloze", "predict", "peg")
 
+# Content may name code only inside the project's own packages: a `code`, `demo`, cloze `code`
+# or `compute` reference is "module:qualname" with the module one of these or below them.
+# Nothing is imported for a reference outside them (a content folder from elsewhere must not
+# run code by naming it: `compute = "tempfile:mkdtemp"` is refused, not called).
+CODE_PACKAGES: tuple[str, ...] = ("dqn", "palace")
+# Ids become file names (rooms/<id>.toml) and database keys: lowercase slugs, checked before
+# any path is built ("../../etc/x" is refused).
+SLUG = re.compile(r"[a-z0-9][a-z0-9-]*\Z")
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
 # `{preset.field}` or `{preset.field:format-spec}`; any other braces are literal text.
 PLACEHOLDER = re.compile(r"\{([A-Za-z_]\w*)\.([A-Za-z_]\w*)(?::([^{}]*))?\}")
 
@@ -69,6 +79,8 @@ class Prompt:
     number: str = ""
     direction: str = ""
     explain: str = ""
+    traps: tuple[str, ...] = ()  # answers this prompt exists to catch: graded wrong by name
+    tolerance: float = 0.0  # relative, for a measured or rounded number only (exact if 0)
     line: int = 0
 
 
@@ -141,6 +153,25 @@ class Palace:
     def prompts(self) -> list[Prompt]:
         """Every prompt, in route order (room by room, card by card)."""
         return [p for room in self.rooms for card in room.cards for p in card.prompts]
+
+
+def ref_problem(ref: object, what: str = "code reference") -> str | None:
+    """Why a content reference may not be resolved (None when it may): it must be
+    "module:qualname" with dotted identifiers, no dunder names but `__init__`, the module inside
+    CODE_PACKAGES (`__main__` modules excluded: importing one runs a program)."""
+    if not isinstance(ref, str):
+        return f"{what} must be a string"
+    module_name, sep, qualname = ref.partition(":")
+    parts_m, parts_q = module_name.split("."), qualname.split(".")
+    if not sep or not all(_IDENTIFIER.match(p) for p in parts_m + parts_q):
+        return f"{what} {ref!r} is not of the form 'module:qualname' (dotted names)"
+    if any(p.startswith("__") for p in parts_m) or any(
+            p.startswith("__") and p != "__init__" for p in parts_q):
+        return f"{what} {ref!r}: dunder names (other than a class's __init__) are not allowed"
+    if parts_m[0] not in CODE_PACKAGES:
+        return (f"{what} {ref!r}: content may only name code in the project's own packages "
+                f"({', '.join(p + '.' for p in CODE_PACKAGES)}); nothing was imported")
+    return None
 
 
 # ---------------------------------------------------------------- where content lives
@@ -355,7 +386,7 @@ CARD_FIELDS = {"id": (str, True), "object": (str, True), "concept": (str, True),
                "formula": (str, False), "paper_check": (str, False), "code": (list, False),
                "demo": (str, False), "pegs": (list, False), "prompts": (list, False)}
 PROMPT_COMMON = {"id": (str, True), "kind": (str, True), "question": (str, True),
-                 "explain": (str, False)}
+                 "explain": (str, False), "traps": (list, False), "tolerance": (float, False)}
 PROMPT_FIELDS = {  # the fields each kind needs (all required)
     "recall": {"answers": list},
     "choice": {"options": list, "answer": str},
@@ -366,7 +397,8 @@ PROMPT_FIELDS = {  # the fields each kind needs (all required)
 }
 # Fields filled from dqn.config when shown (ids, references and code fragments are not).
 TEXT_FIELDS = ("name", "topic", "intro", "object", "concept", "story", "meaning", "why",
-               "formula", "paper_check", "question", "answers", "options", "items", "explain")
+               "formula", "paper_check", "question", "answers", "options", "items", "explain",
+               "traps")
 
 
 def _typed(table: dict[str, Any], spec: dict[str, tuple[type, bool]], where: str,
@@ -389,6 +421,9 @@ def _typed(table: dict[str, Any], spec: dict[str, tuple[type, bool]], where: str
         elif kind is int:
             good = isinstance(value, int) and not isinstance(value, bool)
             expected = "a whole number"
+        elif kind is float:
+            good = isinstance(value, int | float) and not isinstance(value, bool)
+            expected = "a number"
         else:
             good = isinstance(value, kind)
             expected = "a string"
@@ -396,6 +431,21 @@ def _typed(table: dict[str, Any], spec: dict[str, tuple[type, bool]], where: str
             issues.append(Issue(shown, at(key), f"{where}: {key} must be {expected}, "
                                 f"got {type(value).__name__}", True))
             ok = False
+    return ok
+
+
+def _check_refs(table: dict[str, Any], keys: tuple[str, ...], where: str,
+                at: Callable[[str | None], int], shown: str, issues: list[Issue]) -> bool:
+    """Every code/demo/compute reference of one table may be resolved (see ref_problem);
+    a refused one is a fatal issue, so no loaded palace ever holds it."""
+    ok = True
+    for key in keys:
+        value = table.get(key)
+        for ref in value if isinstance(value, list) else [value] if value is not None else []:
+            problem = ref_problem(ref, f"{where}: {key}")
+            if problem is not None:
+                issues.append(Issue(shown, at(key), problem, True))
+                ok = False
     return ok
 
 
@@ -421,6 +471,8 @@ def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | Non
         where = f"card {raw.get('id', f'#{ci + 1}')!s}"
         if not _typed(raw, CARD_FIELDS, where, lambda k, ci=ci: lines.card(ci, k), shown, issues):
             continue
+        _check_refs(raw, ("code", "demo"), where, lambda k, ci=ci: lines.card(ci, k), shown,
+                    issues)
         prompts = []
         for pi, praw in enumerate(raw.get("prompts", [])):
             at = functools.partial(lines.prompt, ci, pi)
@@ -435,6 +487,8 @@ def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | Non
                 continue
             if not _typed(praw, {k: (t, True) for k, t in PROMPT_FIELDS[kind].items()},
                           f"{pwhere} ({kind})", at, shown, issues):
+                continue
+            if not _check_refs(praw, ("code", "compute"), pwhere, at, shown, issues):
                 continue
             known = {k: _fill(v, fill and k in TEXT_FIELDS) for k, v in praw.items()
                      if k in Prompt.__dataclass_fields__ and k not in ("card_id", "room_id", "line")}
@@ -465,6 +519,10 @@ def parse_palace(root: Path, issues: list[Issue], fill: bool = True) -> Palace |
         return None
     rooms: list[Room] = []
     for room_id in data["rooms"]:
+        if not SLUG.match(room_id):  # before any path is built from it
+            issues.append(Issue(shown, lines.top("rooms"), f"room id {room_id!r} must be a "
+                                "lowercase slug (letters, digits, dashes)", True))
+            continue
         path = root / "rooms" / f"{room_id}.toml"
         if not path.is_file():
             issues.append(Issue(shown, lines.top("rooms"),

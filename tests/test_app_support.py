@@ -13,6 +13,7 @@ from typing import Annotated
 
 import numpy as np
 
+from palace import content as _content
 from palace.demos.base import Choice, Range, demo
 from palace.demos.blocks import Image, Series, Table, Text
 
@@ -25,6 +26,9 @@ ROOMS = [
 ]
 
 DEMO_MODULE = __name__  # the demos below register as f"{DEMO_MODULE}:name"
+# Content may name code only in the project's packages; the tiny palace's demos live in this
+# test module, so the test process allows it too.
+_content.CODE_PACKAGES = (*_content.CODE_PACKAGES, DEMO_MODULE.split(".")[0])
 
 
 def discount(reward: float, gamma: float = 0.99) -> float:

@@ -21,6 +21,8 @@ GOOD, BROKEN, BAD_TOML = FIXTURES / "content_good", FIXTURES / "content_broken",
 def fixture_code(monkeypatch):
     """The fixtures' code, demo and predict references point into content_code/fixture_code.py."""
     monkeypatch.syspath_prepend(str(FIXTURES / "content_code"))
+    # fixture_code is a test module, not one of the project's packages: allow it here only.
+    monkeypatch.setattr("palace.content.CODE_PACKAGES", ("dqn", "palace", "fixture_code"))
     clear_cache()
     yield
     clear_cache()

@@ -27,6 +27,8 @@ REPO = Path(__file__).resolve().parent.parent
 @pytest.fixture(autouse=True)
 def fixture_code(monkeypatch):
     monkeypatch.syspath_prepend(str(FIXTURES / "content_code"))
+    # fixture_code is a test module, not one of the project's packages: allow it here only.
+    monkeypatch.setattr(content, "CODE_PACKAGES", ("dqn", "palace", "fixture_code"))
     content.clear_cache()
     yield
     content.clear_cache()
@@ -118,7 +120,8 @@ def test_compute_prediction_runs_the_function() -> None:
 
 
 def test_loading_and_filling_import_no_torch() -> None:
-    code = ("import sys, time; t = time.perf_counter(); from palace.content import load_palace; "
+    code = ("import sys, time; t = time.perf_counter(); from palace import content; "
+            "content.CODE_PACKAGES += ('fixture_code',); from palace.content import load_palace; "
             f"p = load_palace({str(GOOD)!r}); d = time.perf_counter() - t; "
             "assert 'torch' not in sys.modules and 'gymnasium' not in sys.modules, 'heavy import'; "
             "print(len(p.prompts()), round(d, 3))")

@@ -148,7 +148,7 @@ def run_app() -> int:
     app = PalaceApp()
     with native_stderr_to_log():
         app.run()
-    return 0
+    return app.return_code or 0  # 1 when the app stopped on an error
 
 
 @contextlib.contextmanager

@@ -44,9 +44,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from palace import paths
 
-    if args.data_dir:
-        paths.set_data_dir(args.data_dir)
     try:
+        if args.data_dir is not None:  # "" is an error, not the real data folder
+            paths.set_data_dir(args.data_dir)
         if args.command is None:
             from palace.app import run_app
 
@@ -58,6 +58,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("palace: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print(f"palace: error: {args.command or 'palace'}: not enough memory for this",
+              file=sys.stderr)
+        return 1
+    except OSError as exc:  # a disk or a file the checks did not foresee: still one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"palace: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

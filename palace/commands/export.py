@@ -12,9 +12,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from palace.paths import check_target
     from palace.review import store
     from palace.review.transfer import export_json
 
+    check_target(args.file, "FILE.json")  # before the database is opened
     conn = store.connect()
     try:
         prompts, reviews = export_json(conn, args.file)

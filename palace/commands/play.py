@@ -51,5 +51,6 @@ def run_screen(**kwargs: object) -> int:
         def on_mount(self) -> None:
             self.push_screen(PlayScreen(**kwargs), callback=lambda _: self.exit())
 
-    PongApp().run()
-    return 0
+    app = PongApp()
+    app.run()
+    return app.return_code or 0  # 1 when the app stopped on an error

@@ -35,5 +35,6 @@ def run(args: argparse.Namespace) -> int:
         conn.close()
     from palace.screens.review import ReviewApp
 
-    ReviewApp(palace, scope=args.scope).run()
-    return 0
+    app = ReviewApp(palace, scope=args.scope)
+    app.run()
+    return app.return_code or 0  # 1 when the app stopped on an error

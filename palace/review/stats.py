@@ -5,6 +5,7 @@ milliseconds; rendered as plain text for `palace stats` (the Stats screen draws 
 
 from __future__ import annotations
 
+import math
 import sqlite3
 from dataclasses import dataclass, field
 from datetime import date, datetime, timedelta
@@ -39,11 +40,18 @@ class Stats:
 def retrievability(scheduler: Scheduler, row: sqlite3.Row | tuple, now: datetime) -> float:
     """fsrs's probability of recall now, for a (state, stability, last_review) row."""
     state, stability, last_review = row
-    if stability is None or last_review is None:
+    # A stability of 0, NaN, ∞ or below (a database written before imports were checked, or
+    # by hand) has no forgetting curve: count it as forgotten rather than divide by it.
+    if stability is None or last_review is None or not isinstance(stability, int | float) \
+            or not math.isfinite(stability) or stability <= 0 or state not in (1, 2, 3):
         return 0.0
-    card = Card(card_id=1, state=State(state), stability=stability,
-                last_review=sched.from_text(last_review), due=now)
-    return float(scheduler.get_card_retrievability(card, now))
+    try:
+        card = Card(card_id=1, state=State(state), stability=stability,
+                    last_review=sched.from_text(last_review), due=now)
+        value = float(scheduler.get_card_retrievability(card, now))
+    except (ValueError, TypeError, OverflowError, ZeroDivisionError):
+        return 0.0
+    return value if math.isfinite(value) else 0.0
 
 
 def compute_stats(palace: Any, conn: sqlite3.Connection, now: datetime | None = None) -> Stats:

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import sqlite3
-import tempfile
+from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,19 +24,10 @@ _REVIEW_COLUMNS = ("prompt_id", "reviewed_at", "rating", "answer", "verdict", "d
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
-    """Write next to `path`, then rename: an existing file is replaced whole or not at all."""
-    path = Path(path)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or ".")
-    except OSError as exc:
-        raise PalaceError(f"{path}: cannot write here ({exc.strerror})") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Replace `path` whole or not at all, through an O_EXCL temp file (palace.paths)."""
+    from palace.paths import write_file
+
+    write_file(path, lambda fh: fh.write(data), what="the backup file")
 
 
 def export_json(conn: sqlite3.Connection, path: str | os.PathLike[str]) -> tuple[int, int]:
@@ -57,13 +49,53 @@ class ImportResult:
     reviews_added: int
     reviews_known: int
     states_updated: int
+    unknown_ids: tuple[str, ...] = ()
+
+
+# Bounds of what an import may bring: each refused value is named with its place in the file.
+MAX_INT = 2**31 - 1  # counters and durations; SQLite's own limit is 2^63 - 1
+MAX_TEXT = 20_000  # an answer or a stored state, in characters
+MAX_ID = 200
+EARLIEST, LATEST = "2000-01-01T00:00:00.000000Z", "2200-01-01T00:00:00.000000Z"
+SETTINGS = {"new_limit": (int, 0, 1000), "desired_retention": (float, 0.7, 0.99)}
 
 
 def _check(where: str, value: Any, kind: type | tuple[type, ...], optional: bool = False) -> Any:
     if value is None and optional:
         return None
     if not isinstance(value, kind) or isinstance(value, bool):
-        raise PalaceError(f"{where}: expected {getattr(kind, '__name__', kind)}, got {value!r:.40}")
+        name = " or ".join(k.__name__ for k in kind) if isinstance(kind, tuple) else kind.__name__
+        raise PalaceError(f"{where}: expected {name}, got {_short(value)}")
+    if isinstance(value, str) and len(value) > MAX_TEXT:
+        raise PalaceError(f"{where}: a text of {len(value)} characters (at most {MAX_TEXT})")
+    return value
+
+
+def _short(value: Any) -> str:
+    text = repr(value) if not isinstance(value, int) or abs(value) < 10**30 else \
+        f"a {len(str(abs(value)))}-digit number"
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _int(where: str, value: Any, low: int, high: int = MAX_INT, optional: bool = False) -> Any:
+    value = _check(where, value, int, optional)
+    if value is not None and not low <= value <= high:
+        raise PalaceError(f"{where}: expected {low}–{high}, got {_short(value)}")
+    return value
+
+
+def _number(where: str, value: Any, low: float, high: float, optional: bool = False,
+            open_low: bool = False) -> Any:
+    value = _check(where, value, (int, float), optional)
+    if value is None:
+        return None
+    if isinstance(value, int) and abs(value) > 10**15:
+        raise PalaceError(f"{where}: {_short(value)} is outside {low:g}..{high:g}")
+    value = float(value)
+    if not math.isfinite(value) or not (low < value if open_low else low <= value) \
+            or value > high:
+        bound = f"above {low:g} and at most {high:g}" if open_low else f"in {low:g}..{high:g}"
+        raise PalaceError(f"{where}: {value!r} must be a finite number {bound}")
     return value
 
 
@@ -72,67 +104,124 @@ def _timestamp(where: str, value: Any, optional: bool = False) -> str | None:
         return None
     _check(where, value, str)
     try:
-        return sched.to_text(sched.from_text(value))
-    except ValueError:
-        raise PalaceError(f"{where}: not a timestamp: {value!r:.40}") from None
+        text = sched.to_text(sched.from_text(value))
+    except (ValueError, OverflowError):
+        raise PalaceError(f"{where}: not a timestamp: {_short(value)}") from None
+    if not EARLIEST <= text < LATEST:
+        raise PalaceError(f"{where}: {value!r} is outside the years 2000..2199")
+    return text
 
 
-def _validated(path: Path, document: Any) -> tuple[list[tuple], list[tuple]]:
+def _prompt_id(where: str, value: Any) -> str:
+    value = _check(where, value, str)
+    if not value or len(value) > MAX_ID or not value.isprintable():
+        raise PalaceError(f"{where}: {_short(value)} is not a prompt id")
+    return value
+
+
+def _prior_state(where: str, value: Any) -> str | None:
+    value = _check(where, value, str, optional=True)
+    if value is None:
+        return None
+    try:
+        parsed = json.loads(value, parse_constant=_refuse_constant)
+    except (ValueError, RecursionError):
+        parsed = None
+    if not isinstance(parsed, dict):
+        raise PalaceError(f"{where}: not the JSON of a prompt state")
+    return value
+
+
+def _refuse_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def _settings(name: str, raw: Any) -> list[tuple[str, str]]:
+    if raw is None:
+        return []
+    if not isinstance(raw, dict):
+        raise PalaceError(f"{name}: settings: expected an object of settings, got {_short(raw)}")
+    settings = []
+    for key, value in raw.items():
+        where = f"{name}: settings.{key}"
+        if key not in SETTINGS:
+            raise PalaceError(f"{where}: unknown setting (known: {', '.join(SETTINGS)})")
+        kind, low, high = SETTINGS[key]
+        text = _check(where, value, str)
+        try:
+            number = kind(text)
+        except ValueError:
+            raise PalaceError(f"{where}: {_short(value)} is not a {kind.__name__}") from None
+        if not (math.isfinite(number) and low <= number <= high):
+            raise PalaceError(f"{where}: {_short(value)} is outside {low}..{high}")
+        settings.append((key, text))
+    return settings
+
+
+def _validated(path: Path, document: Any) -> tuple[list[tuple], list[tuple], list[tuple]]:
     name = str(path)
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise PalaceError(f"{name}: not a DQN Palace review export (no \"format\": \"{FORMAT}\")")
-    if document.get("version") != FORMAT_VERSION:
-        raise PalaceError(f"{name}: export version {document.get('version')!r}; this palace reads "
-                          f"version {FORMAT_VERSION}")
+    version = document.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version != FORMAT_VERSION:
+        raise PalaceError(f"{name}: export version {_short(version)}; this palace reads "
+                          f"version {FORMAT_VERSION} (a whole number)")
     states, reviews = [], []
     for i, item in enumerate(_check(f"{name}: prompt_states", document.get("prompt_states"), list)):
         w = f"{name}: prompt_states[{i}]"
         _check(w, item, dict)
-        state = _check(f"{w}.state", item.get("state"), int)
-        if state not in (1, 2, 3):
-            raise PalaceError(f"{w}.state: expected 1, 2 or 3, got {state}")
+        state = _int(f"{w}.state", item.get("state"), 1, 3)
         states.append((
-            _check(f"{w}.prompt_id", item.get("prompt_id"), str), state,
-            _check(f"{w}.step", item.get("step"), int, optional=True),
-            _check(f"{w}.stability", item.get("stability"), (int, float), optional=True),
-            _check(f"{w}.difficulty", item.get("difficulty"), (int, float), optional=True),
+            _prompt_id(f"{w}.prompt_id", item.get("prompt_id")), state,
+            _int(f"{w}.step", item.get("step"), 0, 1000, optional=True),
+            _number(f"{w}.stability", item.get("stability"), 0.0, 1e6, optional=True,
+                    open_low=True),
+            _number(f"{w}.difficulty", item.get("difficulty"), 1.0, 10.0, optional=True),
             _timestamp(f"{w}.due", item.get("due")),
             _timestamp(f"{w}.last_review", item.get("last_review"), optional=True),
-            _check(f"{w}.reps", item.get("reps", 0), int),
-            _check(f"{w}.lapses", item.get("lapses", 0), int),
+            _int(f"{w}.reps", item.get("reps", 0), 0),
+            _int(f"{w}.lapses", item.get("lapses", 0), 0),
             _timestamp(f"{w}.first_review", item.get("first_review"))))
     for i, item in enumerate(_check(f"{name}: reviews", document.get("reviews"), list)):
         w = f"{name}: reviews[{i}]"
         _check(w, item, dict)
-        rating = _check(f"{w}.rating", item.get("rating"), int)
-        if rating not in sched.RATING_NAMES:
-            raise PalaceError(f"{w}.rating: expected 1–4, got {rating}")
         reviews.append((
-            _check(f"{w}.prompt_id", item.get("prompt_id"), str),
-            _timestamp(f"{w}.reviewed_at", item.get("reviewed_at")), rating,
+            _prompt_id(f"{w}.prompt_id", item.get("prompt_id")),
+            _timestamp(f"{w}.reviewed_at", item.get("reviewed_at")),
+            _int(f"{w}.rating", item.get("rating"), 1, 4),
             _check(f"{w}.answer", item.get("answer", ""), str),
             _check(f"{w}.verdict", item.get("verdict", ""), str),
-            _check(f"{w}.duration_ms", item.get("duration_ms"), int, optional=True),
-            _check(f"{w}.prior_state", item.get("prior_state"), str, optional=True),
-            _check(f"{w}.stability_before", item.get("stability_before"), (int, float),
-                   optional=True)))
-    return states, reviews
+            _int(f"{w}.duration_ms", item.get("duration_ms"), 0, optional=True),
+            _prior_state(f"{w}.prior_state", item.get("prior_state")),
+            _number(f"{w}.stability_before", item.get("stability_before"), 0.0, 1e6,
+                    optional=True)))
+    return states, reviews, _settings(name, document.get("settings"))
 
 
-def import_json(conn: sqlite3.Connection, path: str | os.PathLike[str]) -> ImportResult:
+def import_json(conn: sqlite3.Connection, path: str | os.PathLike[str],
+                known_ids: Collection[str] | None = None) -> ImportResult:
     """Merge a backup into the database: reviews already there are not added twice, and a
     prompt's state is taken from the backup only where the backup saw it more recently.
-    All or nothing: a bad file changes nothing."""
+    All or nothing: a bad file changes nothing. Every value is checked first (types, ranges,
+    dates, finite numbers, settings); prompt ids not in `known_ids` are kept (a prompt
+    removed from the content keeps its history) and named in the result's `unknown_ids`."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise PalaceError(f"{path}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
     try:
-        document = json.loads(text)
+        document = json.loads(text, parse_constant=_refuse_constant)
     except json.JSONDecodeError as exc:
         raise PalaceError(f"{path}:{exc.lineno}: not valid JSON ({exc.msg})") from None
-    states, reviews = _validated(path, document)
+    except RecursionError:
+        raise PalaceError(f"{path}: nested too deeply to be a review export") from None
+    except ValueError as exc:  # NaN/Infinity, or an integer of thousands of digits
+        raise PalaceError(f"{path}: not a review export ({' '.join(str(exc).split())[:80]})") \
+            from None
+    states, reviews, settings = _validated(path, document)
+    ids = {row[0] for row in states} | {row[0] for row in reviews}
+    unknown = sorted(ids - set(known_ids)) if known_ids is not None else []
     with transaction(conn):
         before = conn.total_changes
         conn.executemany(f"INSERT OR IGNORE INTO reviews ({', '.join(_REVIEW_COLUMNS)}) "
@@ -150,11 +239,8 @@ def import_json(conn: sqlite3.Connection, path: str | os.PathLike[str]) -> Impor
             "WHERE coalesce(excluded.last_review, '') > coalesce(prompt_state.last_review, '')",
             states)
         updated = conn.total_changes - before
-        for key, value in (document.get("settings") or {}).items():
-            if isinstance(key, str) and isinstance(value, str):
-                conn.execute("INSERT OR IGNORE INTO settings (key, value) VALUES (?, ?)",
-                             (key, value))
-    return ImportResult(added, len(reviews) - added, updated)
+        conn.executemany("INSERT OR IGNORE INTO settings (key, value) VALUES (?, ?)", settings)
+    return ImportResult(added, len(reviews) - added, updated, tuple(unknown))
 
 
 # ---------------------------------------------------------------- Anki
@@ -223,12 +309,7 @@ def export_anki(palace: Any, path: str | os.PathLike[str]) -> tuple[int, list[st
         deck.add_note(genanki.Note(model=model, fields=[question, answer, story, place, prompt.id],
                                    guid=genanki.guid_for(prompt.id), tags=[prompt.room_id]))
         count += 1
-    target = Path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
-    try:
-        genanki.Package(deck).write_to_file(str(tmp))
-        os.replace(tmp, target)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise PalaceError(f"{target}: cannot write the deck ({exc.strerror})") from None
+    from palace.paths import write_file
+
+    write_file(path, genanki.Package(deck).write_to_file, what="the deck file")
     return count, problems

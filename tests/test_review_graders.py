@@ -45,7 +45,7 @@ def test_recall_numbers_compare_numerically():
     assert graders.grade_recall(["1e-4"], "0.0001").right
     assert graders.grade_recall(["1e-4"], "10^-4").right
     assert graders.grade_recall(["1000"], "1,000").right
-    assert graders.grade_recall(["0.99"], "0.98").verdict == "close"
+    assert graders.grade_recall(["0.99"], "0.98").verdict == "wrong"  # no "close" for numbers
     assert graders.grade_recall(["0.99"], "0.5").verdict == "wrong"
     assert graders.grade_recall(["4", "four"], "Four").right  # any accepted answer counts
 
@@ -59,7 +59,8 @@ def test_near_miss_carries_a_diff_against_the_expected_answer():
 
 def test_suggested_rating_follows_the_verdict():
     assert graders.grade_recall(["4"], "4").suggested_rating == 3
-    assert graders.grade_recall(["grayscale"], "greyscale").suggested_rating == 2
+    # a near miss does not preselect a passing rating: the learner decides
+    assert graders.grade_recall(["grayscale"], "greyscale").suggested_rating == 1
     assert graders.grade_recall(["4"], "7").suggested_rating == 1
 
 
@@ -71,7 +72,10 @@ def test_choice_by_letter_or_text(prompts):
     wrong = _grade(p, "a")
     assert wrong.verdict == "wrong" and "the first" in wrong.detail
     assert wrong.expected == "b) the last"
-    assert _grade(p, "z").verdict == "wrong"
+    with pytest.raises(graders.AskAgain, match="not one of the options"):
+        _grade(p, "z")
+    with pytest.raises(graders.AskAgain, match="names no option"):
+        _grade(p, "replay buffer")
 
 
 def test_order_by_shown_numbers_or_names_with_partial_credit(prompts):
@@ -81,8 +85,8 @@ def test_order_by_shown_numbers_or_names_with_partial_credit(prompts):
     assert _grade(p, "2413", shown_order=shown).right
     assert _grade(p, "skip, grayscale, resize, stack").right
     assert _grade(p, "skip → greyscale → resize → stack").right
-    partial = _grade(p, "skip, grayscale, stack, resize")
-    assert partial.verdict == "close" and partial.credit == 0.5 and "2 of 4" in partial.detail
+    partial = _grade(p, "skip, grayscale, stack, resize")  # a different order is wrong
+    assert partial.verdict == "wrong" and partial.credit == 0.5 and "2 of 4" in partial.detail
     assert _grade(p, "stack, resize, grayscale, skip").verdict == "wrong"
     assert "you gave 2 items" in _grade(p, "skip, grayscale").detail
 
@@ -99,8 +103,10 @@ def test_cloze_ignores_whitespace_but_not_case(prompts):
 def test_predict_shapes_in_every_spelling():
     for text in ["(6, 3)", "6x3", "6 × 3", "[6,3]", "torch.Size([6, 3])", "6 by 3", "(6,3,)"]:
         assert graders.grade_predict((6, 3), text).right, text
-    assert graders.grade_predict((6, 3), "(3, 6)").verdict == "close"
-    assert graders.grade_predict((6, 3), "(6, 4)").verdict == "close"
+    transposed = graders.grade_predict((6, 3), "(3, 6)")  # the trap itself: wrong, with why
+    assert transposed.verdict == "wrong" and "order" in transposed.detail
+    assert graders.grade_predict((6, 3), "(6, 4)").verdict == "wrong"
+    assert graders.grade_predict((0, 3, 2), "0 3 2").right
     assert graders.grade_predict((6, 3), "(1, 2, 3)").verdict == "wrong"
     assert graders.grade_predict((6, 3), "six by three").detail == "not a shape"
     assert graders.grade_predict((1, 3), "[1, 3]").expected == "(1, 3)"
@@ -138,14 +144,18 @@ def test_peg_to_number_is_exact_about_leading_zeros(prompts):
     p = prompts["ear"]
     assert _grade(p, "4").right
     assert _grade(p, " 4 ").right
-    assert _grade(p, "04").verdict == "close"
+    assert _grade(p, "04").verdict == "wrong" and "different pegs" in _grade(p, "04").detail
     assert _grade(p, "5").verdict == "wrong"
 
 
 @pytest.mark.parametrize("text", HOSTILE, ids=range(len(HOSTILE)))
 def test_hostile_input_never_raises(prompts, text):
     for prompt in prompts.values():
-        result = _grade(prompt, text)
+        try:
+            result = _grade(prompt, text)
+        except graders.AskAgain as exc:  # the only exception: "that is no answer, again"
+            assert prompt.kind == "choice" and str(exc)
+            continue
         assert result.verdict in ("right", "close", "wrong")
         assert isinstance(result.expected, str)
     for expected in [(6, 3), 0.99, "NOOP", True]:
@@ -171,7 +181,7 @@ def test_order_items_that_contain_commas_and_arrows():
     assert graders.grade_order(items, "\n".join(items)).right
     assert graders.grade_order(items, "skip; grayscale; q_online; stack").right
     swapped = "skip; grayscale; stack; q_online"
-    assert graders.grade_order(items, swapped).verdict == "close"
+    assert graders.grade_order(items, swapped).verdict == "wrong"
 
 
 def test_keyboard_spellings_of_symbols_count():

@@ -97,7 +97,7 @@ def test_the_daily_new_limit_counts_prompts_introduced_today(conn):
     session = ReviewSession(palace, conn)
     assert len(session.queue) == 4
     for _ in range(2):
-        session.answer("no idea")
+        session.answer("a")
         session.rate(3)
     # two new ones seen today: a fresh sitting offers the two left of today's four
     again = ReviewSession(palace, conn)
@@ -143,8 +143,9 @@ def test_a_session_answer_rate_undo_and_summary(conn):
     assert session.answer("a", view).verdict == "wrong"
     session.rate(1)
     assert session.summary().reviewed == 2 and session.summary().right == 1
-    assert session.undo() is second
+    assert session.undo().prompt is second
     assert session.current is second
+    assert session.grade.verdict == "wrong" and session.answer_text == "a"  # as it was
     assert session.summary().reviewed == 1
     assert conn.execute("SELECT count(*) FROM reviews").fetchone()[0] == 1
     # Good on a new prompt is a 10-minute learning step: it comes back in this sitting, once

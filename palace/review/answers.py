@@ -12,13 +12,14 @@ import re
 import unicodedata
 from typing import Any, Literal
 
+from palace.review.numbers import read_number
+
 Verdict = Literal["right", "close", "wrong"]
 
 # Longer answers are cut before comparing: no real answer is this long, and difflib is
 # quadratic, so a pasted novel must not freeze the review screen.
 MAX_ANSWER_CHARS = 500
-NUMBER_REL_TOL = 1e-4  # equal numbers: 0.99 vs 0.9900001
-NUMBER_CLOSE_REL = 0.05  # near miss for numbers: within 5 %
+NUMBER_REL_TOL = 1e-9  # float noise only: exact counts are exact (1,685,500 ≠ 1,685,667)
 
 
 def clean(text: object) -> str:
@@ -40,51 +41,75 @@ def clean(text: object) -> str:
 _KEYBOARD = str.maketrans({"×": "x", "−": "-", "’": "'", "‘": "'", "“": '"', "”": '"'})
 
 
+# A prime after a symbol is part of it: s′, s' and "s prime" are the next state, never s.
+_PRIME = re.compile(r"(?<=\w)\s*(?:′|'|’)(?!\w)")
+
+
 def normalise_text(text: object) -> str:
-    """Case, spacing and punctuation do not count: 'Frame-skipping!' == 'frame skipping'."""
-    text = clean(text).casefold().translate(_KEYBOARD)
+    """Case, spacing and punctuation do not count: 'Frame-skipping!' == 'frame skipping';
+    primes do ("s′" == "s'" == "s prime" != "s")."""
+    text = clean(text).casefold()
+    text = _PRIME.sub(" prime ", text.replace("′", "'")).translate(_KEYBOARD)
     text = "".join(" " if unicodedata.category(ch).startswith("P") else ch for ch in text)
     return " ".join(text.split())
 
 
-_SCI = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+))\s*(?:[x×*·]\s*10\s*(?:\^|\*\*)\s*([-+]?\d+))$")
-_POW = re.compile(r"^10\s*(?:\^|\*\*)\s*([-+]?\d+)$")
-_THOUSANDS = re.compile(r"^[-+]?\d{1,3}(,\d{3})+(\.\d+)?$")
-_FRACTION = re.compile(r"^([-+]?\d+)\s*/\s*(\d+)$")
+_FILLER = frozenset({"the", "an", "a", "its", "it", "is", "just", "only", "by", "using",
+                     "called", "to", "of"})
+
+
+def key_words(text: object) -> str:
+    """normalise_text without filler words and plural s: 'the targets' == 'target'; what
+    recall answers are compared by (after the exact normalised text)."""
+    words = []
+    for word in normalise_text(text).split():
+        if word in _FILLER:
+            continue
+        if len(word) > 3 and word.endswith("s") and not word.endswith("ss"):
+            word = word[:-1]
+        words.append(word)
+    return " ".join(words)
+
+
+def spelling_slip(given: str, expected: str) -> bool:
+    """Whether `given` is `expected` misspelled (a letter or two wrong, missing or swapped in
+    a word), not a different word, number or symbol: 'epsilon_decy' for 'epsilon_decay' is,
+    'min' for 'max', 'dim=0' for 'dim=1', '0.95' for '0.995' are not."""
+    if not given or not expected or given == expected:
+        return False
+    if similarity(given, expected) < CLOSE_RATIO:
+        return False
+    words_g = re.findall(r"[^\W\d_]+|\d+|\S", given)
+    words_e = re.findall(r"[^\W\d_]+|\d+|\S", expected)
+    matcher = difflib.SequenceMatcher(None, words_g, words_e, autojunk=False)
+    for tag, i1, i2, j1, j2 in matcher.get_opcodes():
+        if tag == "equal":
+            continue
+        a, b = "".join(words_g[i1:i2]), "".join(words_e[j1:j2])
+        if not (a.isalpha() and b.isalpha()):
+            return False  # a digit or a symbol differs: a different value, not a typo
+        if min(len(a), len(b)) < 4 or similarity(a, b) < 0.75:
+            return False  # a different (short) word
+    return True
 
 
 def parse_number(text: object) -> float | None:
-    """A number as a learner may type it: '0.99', '.99', '99 %', '1e-4', '10^-4', '1,000', '1/4'."""
-    s = clean(text).replace("−", "-").replace("_", "").strip()
-    if not s or len(s) > 40:
-        return None
-    scale = 1.0
-    if s.endswith("%"):
-        s, scale = s[:-1].strip(), 0.01
-    if _THOUSANDS.match(s) or _THOUSANDS.match(s.replace(" ", ",")):
-        s = s.replace(",", "").replace(" ", "")  # '1,000' and '100 800' are one number
-    s = re.sub(r"(?<=[\d.])\s+(?=[eE]|$)|(?<=[eE^*])\s+|^([-+])\s+", r"\1", s)
-    value: float | None = None
-    try:
-        value = float(s)
-    except ValueError:
-        if m := _SCI.match(s):
-            value = float(m.group(1)) * 10.0 ** int(m.group(2))
-        elif m := _POW.match(s):
-            value = 10.0 ** int(m.group(1))
-        elif (m := _FRACTION.match(s)) and int(m.group(2)) != 0:
-            value = int(m.group(1)) / int(m.group(2))
-    if value is None or not math.isfinite(value):
-        return None
-    return value * scale
+    """A number as a learner may type it (see palace.review.numbers): '0.99', '99 %', '1e-4',
+    '1,000', '1/4', '50k', '65 episodes', 'eighty-four', '210x160x3'."""
+    number = read_number(clean(text))
+    return None if number is None else number.value
 
 
-def compare_numbers(given: float, expected: float) -> Verdict:
-    if math.isclose(given, expected, rel_tol=NUMBER_REL_TOL, abs_tol=1e-12):
+def compare_numbers(given: float, expected: float, tolerance: float = 0.0) -> Verdict:
+    """Exact (up to float noise) unless the prompt states a relative tolerance for a
+    measured or rounded value. A miss is wrong: a different number is a different answer."""
+    rel = max(tolerance, NUMBER_REL_TOL)
+    if math.isclose(given, expected, rel_tol=rel, abs_tol=1e-12):
         return "right"
-    if expected != 0 and abs(given - expected) / abs(expected) <= NUMBER_CLOSE_REL:
-        return "close"
     return "wrong"
+
+
+CLOSE_RATIO = 0.8  # text similarity (difflib ratio) a spelling slip must reach
 
 
 def similarity(a: str, b: str) -> float:
@@ -109,11 +134,11 @@ def char_diff(given: str, expected: str) -> tuple[tuple[str, str], ...]:
 
 
 _SHAPE_PREFIX = re.compile(r"^(?:torch\.)?size\s*", re.IGNORECASE)
-_SHAPE = re.compile(r"^[\[\(]*\s*\d+(?:\s*(?:,|x|×|\*|by)\s*\d+)*\s*,?\s*[\]\)]*$", re.IGNORECASE)
+_SHAPE = re.compile(r"^[\[\(]*\s*\d+(?:\s*(?:,|x|×|\*|by|\s)\s*\d+)*\s*,?\s*[\]\)]*$", re.IGNORECASE)
 
 
 def parse_shape(text: object) -> tuple[int, ...] | None:
-    """'(6, 3)', '6x3', '6 × 3', '[6,3]', 'torch.Size([6, 3])', '6 by 3' → (6, 3)."""
+    """'(6, 3)', '6x3', '6 × 3', '[6,3]', 'torch.Size([6, 3])', '6 by 3', '6 3' → (6, 3)."""
     s = _SHAPE_PREFIX.sub("", clean(text)).strip()
     if not s or len(s) > 100 or not _SHAPE.match(s):
         return None

@@ -1,9 +1,14 @@
 """Graders: one per prompt kind, each turns a typed answer into right / close / wrong.
 
+"Close" is for a spelling slip only (a letter or two wrong in a word); a different number,
+symbol, word or shape is wrong, with a note why. Where a prompt exists to catch a confusion,
+its `traps` are graded wrong by name. An answer that is not an answer at all (a letter that
+is not one of the options) raises AskAgain: the screen asks again and nothing is graded.
+
 A grader never raises on what a learner can type (empty, 10,000 characters, control
 characters, emoji, right-to-left text): input is cleaned and capped before it is compared.
-Everything a grader needs beyond the prompt (a computed value, the shown order of items, the
-major-system decoder) is passed in, so the graders stay pure and fast.
+Everything a grader needs beyond the prompt (a computed value, the shown order of items or
+options, the major-system decoder) is passed in, so the graders stay pure and fast.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from palace.review.answers import (  # noqa: F401 - re-exported: graders.clean etc.
+    CLOSE_RATIO,
     MAX_ANSWER_CHARS,
     Verdict,
     char_diff,
@@ -21,15 +27,23 @@ from palace.review.answers import (  # noqa: F401 - re-exported: graders.clean e
     compare_numbers,
     format_value,
     is_shape,
+    key_words,
     normalise_text,
     parse_number,
     parse_shape,
     similarity,
+    spelling_slip,
 )
+from palace.review.numbers import read_number
 
-CLOSE_RATIO = 0.8  # text similarity (difflib ratio) above which a miss counts as a near miss
+# A near miss must not preselect a passing rating: wrong and close ⇒ Again, right ⇒ Good.
+SUGGESTED_RATING: dict[str, int] = {"wrong": 1, "close": 1, "right": 3}
+TRAP_NOTE = "that is the confusion this prompt tests: see the story"
 
-SUGGESTED_RATING: dict[str, int] = {"wrong": 1, "close": 2, "right": 3}  # Again / Hard / Good
+
+class AskAgain(ValueError):
+    """What was typed is not an answer to this prompt (a letter that is not an option, an
+    ambiguous start of two options): ask again, grade nothing."""
 
 
 @dataclass(frozen=True)
@@ -45,6 +59,7 @@ class Grade:
     detail: str = ""
     credit: float = 0.0
     diff: tuple[tuple[str, str], ...] = field(default=())
+    overridden: bool = False  # the learner pressed "I was right"
 
     @property
     def right(self) -> bool:
@@ -52,45 +67,69 @@ class Grade:
 
     @property
     def suggested_rating(self) -> int:
-        """The fsrs rating the screen preselects: wrong ⇒ Again, close ⇒ Hard, right ⇒ Good."""
+        """The fsrs rating the screen preselects: right ⇒ Good, anything else ⇒ Again."""
         return SUGGESTED_RATING[self.verdict]
 
 
-def _text_grade(given: str, accepted: Sequence[str], shown: str) -> Grade:
+def _is_trap(given: str, traps: Sequence[str]) -> bool:
+    typed, number = normalise_text(given), read_number(clean(given))
+    for trap in traps:
+        if typed == normalise_text(trap):
+            return True
+        trap_number = read_number(clean(trap))
+        if number is not None and trap_number is not None and \
+                compare_numbers(number.value, trap_number.value) == "right":
+            return True
+    return False
+
+
+def _numbers_match(given: str, answer: str, tolerance: float) -> bool | None:
+    """None when either side is not a number; else whether they are the same number. An
+    expected '79 %' also takes '79' (a percentage without its sign) and '0.79'."""
+    typed, expected = read_number(clean(given)), read_number(clean(answer))
+    if typed is None or expected is None:
+        return None
+    candidates = [typed.value]
+    if expected.percent and not typed.percent:
+        candidates.append(typed.value / 100)
+    return any(compare_numbers(v, expected.value, tolerance) == "right" for v in candidates)
+
+
+def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
+                traps: Sequence[str] = (), tolerance: float = 0.0) -> Grade:
     """Grade against accepted texts (numbers numerically, the rest normalised)."""
     if not clean(given):
         return Grade("wrong", shown, "no answer")
-    given_number = parse_number(given)
-    given_text = normalise_text(given)
-    best: tuple[float, str, str] = (0.0, "", shown)  # (ratio, accepted normalised, accepted)
-    near_number = False
+    if _is_trap(given, traps):
+        return Grade("wrong", shown, TRAP_NOTE)
+    given_text, given_key = normalise_text(given), key_words(given)
+    any_number = False
     for answer in accepted:
-        expected_number = parse_number(answer)
-        if given_number is not None and expected_number is not None:
-            verdict = compare_numbers(given_number, expected_number)
-            if verdict == "right":
-                return Grade("right", shown, credit=1.0)
-            near_number = near_number or verdict == "close"
-            continue
-        expected_text = normalise_text(answer)
-        if expected_text and given_text == expected_text:
+        match = _numbers_match(given, answer, tolerance)
+        if match:
             return Grade("right", shown, credit=1.0)
-        ratio = similarity(given_text, expected_text)
-        if ratio > best[0]:
-            best = (ratio, expected_text, answer)
-    if near_number:
-        return Grade("close", shown, "a near number", credit=0.5)
-    if best[0] >= CLOSE_RATIO:
-        return Grade("close", shown, "almost", credit=0.5, diff=char_diff(given_text, best[1]))
+        any_number = any_number or match is not None
+        expected_text = normalise_text(answer)
+        if expected_text and (given_text == expected_text or
+                              (given_key and given_key == key_words(answer))):
+            return Grade("right", shown, credit=1.0)
+    if any_number:
+        return Grade("wrong", shown, "a different number")
+    for answer in accepted:
+        expected_text = normalise_text(answer)
+        if read_number(clean(answer)) is None and spelling_slip(given_text, expected_text):
+            return Grade("close", shown, "a spelling slip", 0.5,
+                         char_diff(given_text, expected_text))
     return Grade("wrong", shown)
 
 
 # ---------------------------------------------------------------- one grader per kind
 
 
-def grade_recall(answers: Sequence[str], given: str) -> Grade:
+def grade_recall(answers: Sequence[str], given: str, *, traps: Sequence[str] = (),
+                 tolerance: float = 0.0) -> Grade:
     shown = answers[0] if answers else ""
-    return _text_grade(given, answers, shown)
+    return _text_grade(given, answers, shown, traps=traps, tolerance=tolerance)
 
 
 def option_letter(index: int) -> str:
@@ -98,39 +137,65 @@ def option_letter(index: int) -> str:
 
 
 _LETTER = re.compile(r"^\(?([a-z])\s*[).:]?$")
-_LETTER_PREFIX = re.compile(r"^\(?[a-z]\s*[).:]\s+")
+_LETTER_PREFIX = re.compile(r"^\(?([a-z])\s*[).:]\s+")
 
 
-def grade_choice(options: Sequence[str], answer: str, given: str) -> Grade:
-    """The right option's letter or its text; the expected shown is 'b) text'."""
+def grade_choice(options: Sequence[str], answer: str, given: str,
+                 option_order: Sequence[int] | None = None) -> Grade:
+    """The shown letter of the right option, or the option's text, or the unique start of it.
+
+    `option_order[k]` is the index (in `options`) of the option shown with letter k; the
+    expected answer is shown as 'c) text' in the shown letters. A letter that is not shown,
+    or text that names no option or several, raises AskAgain.
+    """
+    order = list(option_order) if option_order is not None else list(range(len(options)))
     right_index = ord(answer.strip().lower()[:1] or "?") - ord("a")
     right_text = options[right_index] if 0 <= right_index < len(options) else ""
-    shown = f"{answer.strip().lower()}) {right_text}"
-    typed = clean(given).casefold()
+    right_shown = order.index(right_index) if right_index in order else right_index
+    shown = f"{option_letter(right_shown)}) {right_text}"
+    typed = clean(given).casefold().rstrip(".!")
+    letters = f"a–{option_letter(len(order) - 1)}"
     if not typed:
         return Grade("wrong", shown, "no answer")
-    if m := _LETTER.match(typed):
-        index = ord(m.group(1)) - ord("a")
+
+    def chosen(index: int) -> Grade:
         if index == right_index:
             return Grade("right", shown, credit=1.0)
-        if 0 <= index < len(options):
-            return Grade("wrong", shown, f"you chose {m.group(1)}) {options[index]}")
-        # not a letter of an option: maybe a one-letter option text, read on
-    typed_text = normalise_text(_LETTER_PREFIX.sub("", typed))
-    for index, option in enumerate(options):
-        if typed_text and typed_text == normalise_text(option):
-            if index == right_index:
-                return Grade("right", shown, credit=1.0)
-            return Grade("wrong", shown, f"you chose {option_letter(index)}) {option}")
-    expected_text = normalise_text(right_text)
-    if similarity(typed_text, expected_text) >= CLOSE_RATIO:
-        return Grade("close", shown, "almost", 0.5, char_diff(typed_text, expected_text))
-    return Grade("wrong", shown)
+        return Grade("wrong", shown, f"you chose {option_letter(order.index(index))}) "
+                     f"{options[index]}")
+
+    texts = [normalise_text(option) for option in options]
+    typed_text = normalise_text(typed)
+    if typed_text in texts:  # an option's whole text (also a one-letter option)
+        return chosen(texts.index(typed_text))
+    if m := _LETTER.match(typed):
+        k = ord(m.group(1)) - ord("a")
+        if 0 <= k < len(order):
+            return chosen(order[k])
+        raise AskAgain(f"{m.group(1)} is not one of the options: type {letters} or the start "
+                       "of an option")
+    if m := _LETTER_PREFIX.match(typed):  # 'b) the reward': the letter decides
+        k = ord(m.group(1)) - ord("a")
+        if 0 <= k < len(order):
+            return chosen(order[k])
+    starts = [i for i, text in enumerate(texts) if typed_text and text.startswith(typed_text)]
+    if len(starts) == 1:
+        return chosen(starts[0])
+    if len(starts) > 1:
+        raise AskAgain(f"'{typed[:30]}' starts {len(starts)} options: type more, or {letters}")
+    slips = [i for i, text in enumerate(texts) if spelling_slip(typed_text, text)]
+    if len(slips) == 1:
+        if slips[0] == right_index:
+            return Grade("close", shown, "a spelling slip", 0.5,
+                         char_diff(typed_text, texts[right_index]))
+        return chosen(slips[0])
+    raise AskAgain(f"that names no option: type {letters} or the start of an option")
 
 
 # Separators a learner may type between item names, strongest first: items themselves may
 # contain commas or arrows, so only the strongest one present splits.
-_ORDER_SEPARATORS = ("\n", ";", "|", "→", "->", ">", ",")
+_ORDER_SEPARATORS = ("\n", ";", "|", "→", "->", "=>", ">", ",", " - ", " then ")
+_ORDER_NUMBERS = re.compile(r"^[\d\s,;|>→\-–—=.:/+)(\[\]]+$")
 
 
 def _name_score(part: str, name: str) -> float:
@@ -160,11 +225,25 @@ def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
     return sequence
 
 
+def _items_by_number(typed: str, n: int, shown_order: Sequence[int]) -> list[int | None] | None:
+    """'3 1 2', '3-1-2', '3 > 1 > 2', '3→1→2', '3;1;2', '312': the shown numbers."""
+    if not _ORDER_NUMBERS.match(typed):
+        return None
+    numbers = re.findall(r"\d+", typed)
+    if len(numbers) == 1 and n <= 9 and len(numbers[0]) == n:
+        numbers = list(numbers[0])  # '312' typed without spaces
+    if sorted(numbers) != sorted(str(k) for k in range(1, n + 1)) and \
+            not all(1 <= int(tok) <= n for tok in numbers if len(tok) < 6):
+        return None  # not the shown numbers: maybe the items' own numbers ('84 20 9 7')
+    return [shown_order[int(tok) - 1] if len(tok) < 6 and 1 <= int(tok) <= n else None
+            for tok in numbers]
+
+
 def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | None = None) -> Grade:
     """Items typed as the numbers they were shown with ('3 1 2') or by name ('a, b, c').
 
     `shown_order[k]` is the index (in the right order) of the item shown as number k+1.
-    Partial credit: the share of positions that hold the right item.
+    Right only when every item is in its place; the detail counts the ones that are.
     """
     n = len(items)
     shown_order = list(shown_order) if shown_order is not None else list(range(n))
@@ -172,15 +251,8 @@ def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | N
     typed = clean(given)
     if not typed:
         return Grade("wrong", shown, "no answer")
-    sequence: list[int | None] = []
-    numbers = typed.replace(",", " ").split()
-    if all(tok.isdigit() for tok in numbers) and numbers:
-        if len(numbers) == 1 and n <= 9 and len(numbers[0]) == n:
-            numbers = list(numbers[0])  # '312' typed without spaces
-        for tok in numbers:
-            k = int(tok) - 1 if len(tok) < 6 else -1
-            sequence.append(shown_order[k] if 0 <= k < n else None)
-    else:
+    sequence = _items_by_number(typed, n, shown_order)
+    if sequence is None:
         sequence = _items_by_name(typed, items)
     in_place = sum(1 for i, item in enumerate(sequence[:n]) if item == i)
     credit = in_place / n if n else 0.0
@@ -189,31 +261,38 @@ def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | N
         detail += f" (you gave {len(sequence)} items, there are {n})"
     if in_place == n and len(sequence) == n:
         return Grade("right", shown, detail, 1.0)
-    if credit >= 0.5:
-        return Grade("close", shown, detail, credit)
     return Grade("wrong", shown, detail, credit)
 
 
-def _squash(text: str) -> str:
-    return "".join(text.split())
+def _code(text: str) -> str:
+    """Code compared without whitespace, with one kind of quote."""
+    return "".join(text.split()).replace('"', "'")
 
 
-def grade_cloze(fragment: str, given: str) -> Grade:
-    """The hidden fragment of the live source; whitespace never counts, case does."""
-    typed = _squash(clean(given))
-    expected = _squash(fragment)
+def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = ()) -> Grade:
+    """The hidden fragment of the live source; whitespace and quote style never count, case
+    does (a near miss in case or spelling is close, a different symbol or number wrong)."""
+    typed = _code(clean(given))
+    expected = _code(fragment)
     if not typed:
         return Grade("wrong", fragment, "no answer")
     if typed == expected:
         return Grade("right", fragment, credit=1.0)
+    if any(typed == _code(trap) for trap in traps):
+        return Grade("wrong", fragment, TRAP_NOTE)
     if typed.casefold() == expected.casefold():
         return Grade("close", fragment, "check the case", 0.5, char_diff(typed, expected))
-    if similarity(typed, expected) >= CLOSE_RATIO:
-        return Grade("close", fragment, "almost", 0.5, char_diff(typed, expected))
+    if spelling_slip(typed, expected):
+        return Grade("close", fragment, "a spelling slip", 0.5, char_diff(typed, expected))
     return Grade("wrong", fragment)
 
 
-def grade_predict(expected: Any, given: str) -> Grade:
+_YES = {"yes", "true", "y", "1", "yep", "yeah", "correct", "it does", "they do"}
+_NO = {"no", "false", "n", "0", "nope", "it does not", "they do not", "not"}
+
+
+def grade_predict(expected: Any, given: str, *, traps: Sequence[str] = (),
+                  tolerance: float = 0.0) -> Grade:
     """Against the value computed by running project code (a shape, a number, text or bool)."""
     if hasattr(expected, "item") and getattr(expected, "ndim", 0) == 0:
         expected = expected.item()  # a 0-d tensor or numpy scalar
@@ -225,22 +304,32 @@ def grade_predict(expected: Any, given: str) -> Grade:
             return Grade("wrong", shown, "not a shape" if clean(given) else "no answer")
         if typed == shape:
             return Grade("right", shown, credit=1.0)
-        if len(typed) == len(shape) and (
-            sorted(typed) == sorted(shape) or sum(a != b for a, b in zip(typed, shape, strict=True)) == 1
-        ):
-            return Grade("close", shown, "one dimension off or in the wrong place", 0.5)
+        if len(typed) == len(shape) and sorted(typed) == sorted(shape):
+            return Grade("wrong", shown, "the right sizes in the wrong order: the order of the "
+                         "axes is the point")
+        if len(typed) != len(shape):
+            return Grade("wrong", shown, f"{len(typed)} axes; it has {len(shape)}")
         return Grade("wrong", shown)
     if isinstance(expected, bool):
-        truthy = {"yes", "true", "y", "1"} if expected else {"no", "false", "n", "0"}
         shown = "yes" if expected else "no"
         typed = normalise_text(given)
         if not typed:
             return Grade("wrong", shown, "no answer")
-        return Grade("right", shown, credit=1.0) if typed in truthy else Grade("wrong", shown)
+        right = typed in (_YES if expected else _NO)
+        return Grade("right", shown, credit=1.0) if right else Grade("wrong", shown)
     shown = format_value(expected)
     if isinstance(expected, int | float):
-        return _text_grade(given, [repr(float(expected))], shown)
-    return _text_grade(given, [shown], shown)
+        return _text_grade(given, [repr(expected)], shown, traps=traps, tolerance=tolerance)
+    return _text_grade(given, [shown], shown, traps=traps, tolerance=tolerance)
+
+
+_ARTICLES = {"the", "a", "an", "some", "two", "big", "my"}
+_VOWELS = set("aeiouy")
+
+
+def _peg_words(text: str) -> list[str]:
+    words = re.findall(r"[^\W\d_]+", clean(text).casefold())
+    return [w for w in words if w not in _ARTICLES] or words
 
 
 def grade_peg(
@@ -250,32 +339,56 @@ def grade_peg(
     given: str,
     word_to_number: Callable[[str], str],
 ) -> Grade:
-    """Major-system pegs. to_word: any word whose consonants spell the number is right (the
-    palace's own word is shown); to_number: the digits of the palace's word, exactly ('01' ≠ '1')."""
+    """Major-system pegs. to_word: any real word whose consonants spell the number is right
+    ('the fire', 'fire.', the story's 'moons' and 'big toes' too; bare consonants such as 'fr'
+    are not words); to_number: the digits of the palace's word, exactly ('01' ≠ '1')."""
     if direction == "to_number":
-        typed = "".join(clean(given).split())
+        typed = "".join(clean(given).split()).rstrip(".!")
         if not typed:
             return Grade("wrong", number, "no answer")
         if typed == number:
             return Grade("right", number, credit=1.0)
+        spelled = read_number(clean(given))
         if typed.isdigit() and len(typed) < 6 and int(typed) == int(number):
-            return Grade("close", number, f"{typed} and {number} are different pegs", 0.5)
+            return Grade("wrong", number, f"{typed} and {number} are different pegs")
+        if spelled is not None and not typed.isdigit() and spelled.value == int(number) \
+                and len(number) == 1:
+            return Grade("right", number, credit=1.0)  # 'four' for 4 (one digit: no doubt)
         return Grade("wrong", number, f"{palace_word} spells {number}")
     shown = palace_word
-    typed = clean(given)
-    if not typed:
+    words = _peg_words(given)
+    if not words:
         return Grade("wrong", shown, "no answer")
-    if normalise_text(typed) == normalise_text(palace_word):
+    phrase = " ".join(words)
+    if phrase == normalise_text(palace_word):
         return Grade("right", shown, credit=1.0)
+
+    def spells(word: str) -> bool:
+        if len(word) < 2 and word not in ("a", "i") or not _VOWELS & set(word):
+            return False  # 'fr', 'kt', 't': consonants are not a word
+        try:
+            decoded = word_to_number(word)
+        except ValueError:
+            return False
+        if decoded == number:
+            return True
+        return word.endswith("s") and len(word) > 3 and word_to_number(word[:-1]) == number
+
+    if all(_VOWELS & set(w) for w in words) and (spells(phrase.replace(" ", "")) or
+                                                 spells(words[-1])):
+        note = "" if words[-1] == palace_word.casefold() else \
+            f"your peg spells {number}; the palace uses {palace_word}"
+        return Grade("right", shown, note, 1.0)
+    if spelling_slip(phrase, normalise_text(palace_word)):
+        return Grade("close", shown, "a spelling slip", 0.5, char_diff(phrase, palace_word))
     try:
-        spelled = word_to_number(typed)
+        spelled = word_to_number(phrase)
     except ValueError:
         spelled = ""
-    if spelled == number:
-        return Grade("right", shown, f"your own peg spells {number}; the palace uses {palace_word}", 1.0)
-    if similarity(normalise_text(typed), normalise_text(palace_word)) >= CLOSE_RATIO:
-        return Grade("close", shown, "almost", 0.5, char_diff(normalise_text(typed), palace_word))
-    detail = f"{typed[:40]} spells {spelled}" if spelled else f"{typed[:40]} spells no number"
+    if not any(_VOWELS & set(w) for w in words):
+        return Grade("wrong", shown, f"{phrase[:40]} is not a word: a peg is a word you can "
+                     "picture")
+    detail = f"{phrase[:40]} spells {spelled}" if spelled else f"{phrase[:40]} spells no number"
     return Grade("wrong", shown, detail)
 
 
@@ -288,21 +401,26 @@ def grade(
     *,
     expected_value: Any = None,
     shown_order: Sequence[int] | None = None,
+    option_order: Sequence[int] | None = None,
     palace_word: str | None = None,
     word_to_number: Callable[[str], str] | None = None,
 ) -> Grade:
-    """Grade `given` for `prompt` (any object with the Prompt fields of docs/CONTENT.md)."""
+    """Grade `given` for `prompt` (any object with the Prompt fields of docs/CONTENT.md).
+
+    Raises AskAgain when `given` is not an answer to this prompt (the screen asks again)."""
     kind = prompt.kind
+    traps = tuple(getattr(prompt, "traps", ()) or ())
+    tolerance = float(getattr(prompt, "tolerance", 0.0) or 0.0)
     if kind == "recall":
-        return grade_recall(list(prompt.answers or []), given)
+        return grade_recall(list(prompt.answers or []), given, traps=traps, tolerance=tolerance)
     if kind == "choice":
-        return grade_choice(list(prompt.options or []), prompt.answer or "", given)
+        return grade_choice(list(prompt.options or []), prompt.answer or "", given, option_order)
     if kind == "order":
         return grade_order(list(prompt.items or []), given, shown_order)
     if kind == "cloze":
-        return grade_cloze(prompt.fragment or "", given)
+        return grade_cloze(prompt.fragment or "", given, traps=traps)
     if kind == "predict":
-        return grade_predict(expected_value, given)
+        return grade_predict(expected_value, given, traps=traps, tolerance=tolerance)
     if kind == "peg":
         if word_to_number is None or palace_word is None:
             raise ValueError("a peg prompt needs palace_word and word_to_number")

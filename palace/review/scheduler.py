@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import sqlite3
 from dataclasses import dataclass
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta
 
 from fsrs import Card, Rating, Scheduler, State
 
@@ -178,6 +178,43 @@ def undo(conn: sqlite3.Connection, review_id: int) -> str | None:
         else:
             _write_state(conn, _state_from_json(row["prompt_id"], row["prior_state"]))
     return str(row["prompt_id"])
+
+
+def preview(conn: sqlite3.Connection, scheduler: Scheduler, prompt_id: str,
+            when: datetime | None = None) -> dict[int, timedelta]:
+    """The next interval each rating 1–4 would give `prompt_id` now, as Anki shows them above
+    its buttons. Computed by the same fsrs parameters without fuzz (the committed rating adds
+    fsrs's small random fuzz to intervals of days, as Anki does)."""
+    when = now_utc() if when is None else when.astimezone(UTC)
+    state = load_state(conn, prompt_id)
+    card = state.card if state else Card(card_id=1, due=when)
+    plain = Scheduler(parameters=scheduler.parameters,
+                      desired_retention=scheduler.desired_retention,
+                      learning_steps=scheduler.learning_steps,
+                      relearning_steps=scheduler.relearning_steps,
+                      maximum_interval=scheduler.maximum_interval, enable_fuzzing=False)
+    out = {}
+    for rating in RATING_NAMES:
+        new_card, _log = plain.review_card(card, Rating(rating), review_datetime=when)
+        out[rating] = new_card.due - when
+    return out
+
+
+def format_interval(interval: timedelta) -> str:
+    """'<1m', '10m', '5h', '3d', '2.1mo', '1.4y': Anki's short interval labels."""
+    seconds = interval.total_seconds()
+    if seconds < 60:
+        return "<1m"
+    if seconds < 3600:
+        return f"{round(seconds / 60)}m"
+    if seconds < 86400:
+        return f"{round(seconds / 3600)}h"
+    days = seconds / 86400
+    if days < 30:
+        return f"{round(days)}d"
+    if days < 365:
+        return f"{days / 30:.1f}mo".replace(".0mo", "mo")
+    return f"{days / 365:.1f}y".replace(".0y", "y")
 
 
 def is_leech(conn: sqlite3.Connection, prompt_id: str) -> bool:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import random
 import sqlite3
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timedelta
 from typing import Any
 
@@ -89,6 +89,18 @@ def shuffled_order(prompt_id: str, n: int) -> list[int]:
     return order
 
 
+def shuffle_options(view: PromptView, rng: random.Random | None = None) -> None:
+    """Shuffle a choice prompt's options afresh (every time it is shown, so the position of
+    the right option is never something to remember); the letter typed maps to this order."""
+    prompt = view.prompt
+    if prompt.kind != "choice" or view.problem:
+        return
+    order = list(range(len(prompt.options)))
+    (rng or random.Random()).shuffle(order)
+    view.grade_context["option_order"] = order
+    view.lines = [f"{graders.option_letter(k)}) {prompt.options[i]}" for k, i in enumerate(order)]
+
+
 def prepare(palace: Any, prompt: Any) -> PromptView:
     """Build the view of one prompt. May import project code (torch): call it in a worker."""
     card = palace.card(prompt.card_id)
@@ -126,6 +138,16 @@ class Rated:
     prompt: Any
     result: RatingResult
     grade: Grade | None
+    answer: str = ""
+
+
+@dataclass(frozen=True)
+class Counts:
+    """What is left in the sitting, as Anki counts it: never seen, in a learning step, due."""
+
+    new: int
+    learning: int
+    due: int
 
 
 @dataclass(frozen=True)
@@ -169,10 +191,16 @@ class ReviewSession:
         if prompt is None:
             raise PalaceError("the session has no prompt left to answer")
         context = view.grade_context if view is not None else {}
+        grade = graders.grade(prompt, text, **context)  # AskAgain: not an answer, nothing kept
         self.answer_text = graders.clean(text)
-        self.grade = graders.grade(prompt, text, **context)
+        self.grade = grade
         self._answered_at = time.monotonic()
         return self.grade
+
+    def _verdict_text(self) -> str:
+        if self.grade is None:
+            return ""
+        return "overridden" if self.grade.overridden else self.grade.verdict
 
     def skip(self) -> None:
         """Drop the current prompt from this sitting (it cannot be asked)."""
@@ -187,9 +215,9 @@ class ReviewSession:
         duration = int((getattr(self, "_answered_at", time.monotonic()) - self._shown_at) * 1000)
         result = scheduler.rate(self.conn, self.scheduler, prompt.id, rating,
                                 answer=self.answer_text,
-                                verdict=self.grade.verdict if self.grade else "",
+                                verdict=self._verdict_text(),
                                 duration_ms=max(0, duration), when=when)
-        self.rated.append(Rated(prompt, result, self.grade))
+        self.rated.append(Rated(prompt, result, self.grade, self.answer_text))
         self.queue.pop(0)
         moment = scheduler.now_utc() if when is None else when
         if result.due <= moment + LEARN_AHEAD:
@@ -197,8 +225,18 @@ class ReviewSession:
         self.shown()
         return result
 
-    def undo(self) -> Any | None:
-        """Take back the last rating (database row and fsrs state); its prompt is asked again."""
+    def override(self) -> Grade | None:
+        """"I was right": the learner's answer counts as right (recorded as 'overridden', so
+        `palace check --overrides` can list it for the content to learn)."""
+        if self.grade is None or self.grade.right:
+            return self.grade
+        self.grade = replace(self.grade, verdict="right", credit=1.0, diff=(),
+                             detail="you marked your answer right", overridden=True)
+        return self.grade
+
+    def undo(self) -> Rated | None:
+        """Take back the last rating (database row and fsrs state). Its prompt is current
+        again with the answer and verdict it had, waiting for a new rating."""
         if not self.rated:
             return None
         last = self.rated.pop()
@@ -207,7 +245,31 @@ class ReviewSession:
         self.queue = [p for p in self.queue if p.id != last.prompt.id]
         self.queue.insert(0, last.prompt)
         self.shown()
-        return last.prompt
+        self.grade, self.answer_text = last.grade, last.answer
+        self._answered_at = self._shown_at
+        return last
+
+    def counts(self) -> Counts:
+        """New / Learning / Due of what is still queued (the current prompt included)."""
+        states = dict(self.conn.execute("SELECT prompt_id, state FROM prompt_state"))
+        new = learning = due = 0
+        for prompt in self.queue:
+            state = states.get(prompt.id)
+            if state is None:
+                new += 1
+            elif state == int(scheduler.State.Review):
+                due += 1
+            else:
+                learning += 1
+        return Counts(new, learning, due)
+
+    def preview(self) -> dict[int, str]:
+        """The interval each rating would give the current prompt: {3: '10m', 4: '3d', …}."""
+        prompt = self.current
+        if prompt is None:
+            return {}
+        return {r: scheduler.format_interval(t)
+                for r, t in scheduler.preview(self.conn, self.scheduler, prompt.id).items()}
 
     def next_due(self) -> datetime | None:
         """When the soonest prompt of this scope falls due (None: nothing reviewed yet)."""

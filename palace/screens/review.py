@@ -1,10 +1,12 @@
 """The Review screen: type an answer, see it graded, rate it 1–4, and on to the next prompt.
 
 The palace location (room and object) is the cue above every question. After Enter the
-grader's verdict, a diff for near misses, the answer and the card's story are shown, with the
-grader's suggested rating preselected (Enter accepts it). Each rating is committed to SQLite
-before the next prompt appears. `u` (when the answer box is not focused) or ctrl+z undoes the
-last rating; Escape ends the sitting with a summary.
+grader's verdict, a diff for near misses, the answer and the card's story are shown above the
+rating bar: the four ratings, each with the interval fsrs would give ("3 Good · 10m"), the
+grader's suggestion preselected (Enter accepts it). `o` ("I was right") overrules a wrong
+verdict. Each rating is committed to SQLite before the next prompt appears. ctrl+z (or `u`
+when the answer box is not focused) undoes the last rating and shows its answer and verdict
+again; Escape ends the sitting with a summary.
 """
 
 from __future__ import annotations
@@ -23,9 +25,9 @@ from textual.screen import Screen
 from textual.widgets import Footer, Header, Input, Static
 
 from palace.errors import PalaceError
-from palace.review.graders import Grade
+from palace.review.graders import AskAgain, Grade
 from palace.review.scheduler import RATING_NAMES
-from palace.review.session import PromptView, ReviewSession, prepare
+from palace.review.session import PromptView, ReviewSession, prepare, shuffle_options
 
 PLACEHOLDERS = {
     "recall": "type your answer, Enter to check",
@@ -77,7 +79,7 @@ class ReviewScreen(Screen):
     ReviewScreen #lines { height: auto; color: $text-muted; }
     ReviewScreen #answer { margin-top: 1; }
     ReviewScreen #result { height: auto; margin-top: 1; }
-    ReviewScreen #rating { dock: bottom; height: auto; padding: 0 1; background: $boost; }
+    ReviewScreen #rating { height: auto; padding: 0 1; background: $boost; }
     ReviewScreen #summary { height: auto; padding: 1 2; border: round $accent; }
     """
 
@@ -88,8 +90,9 @@ class ReviewScreen(Screen):
         Binding("3", "rate(3)", "Good", show=False),
         Binding("4", "rate(4)", "Easy", show=False),
         Binding("enter", "accept", "Accept rating", show=False),
-        Binding("u", "undo", "Undo"),
-        Binding("ctrl+z", "undo", "Undo", show=False, priority=True),
+        Binding("o", "override", "I was right", show=False),
+        Binding("u", "undo", "Undo", show=False),
+        Binding("ctrl+z", "undo", "Undo", priority=True),  # works while typing, too
     ]
 
     def __init__(self, scope: str | None = None, *, new_limit: int | None = None) -> None:
@@ -100,6 +103,7 @@ class ReviewScreen(Screen):
         self.view: PromptView | None = None
         self.phase = "loading"  # loading → asking → graded → … → done
         self.selected = 3
+        self._pending: str | None = None  # an answer submitted while the prompt was preparing
         self._views: dict[str, PromptView] = {}
         self._prepare_lock = threading.Lock()  # project code (predict) runs one at a time
 
@@ -118,6 +122,7 @@ class ReviewScreen(Screen):
 
     def on_mount(self) -> None:
         self.sub_title = "Review" + (f" · {self.scope}" if self.scope else "")
+        self.query_one("#rating").display = False
         self.query_one("#summary").display = False
         self.query_one("#rating").display = False
         try:
@@ -145,21 +150,32 @@ class ReviewScreen(Screen):
             self.show_summary(finished=True)
             return
         self.phase = "loading"
+        self._pending = None
         answer = self.query_one("#answer", Input)
         answer.value = ""
-        answer.disabled = True
+        answer.disabled = False  # typing ahead is kept; Enter is graded once it is ready
+        answer.display = True
         answer.placeholder = PLACEHOLDERS.get(prompt.kind, PLACEHOLDERS["recall"])
+        answer.focus()
         self.query_one("#result", Static).update("")
         self.query_one("#rating", Static).display = False
-        done, left = len(session.rated), len(session.queue)
-        self.query_one("#cue", Static).update(f"{self._place(prompt)}    ({done} done, {left} to go)")
+        self.query_one("#lines-box").display = True
+        self._show_cue(prompt)
         self.query_one("#question", Static).update(Text(prompt.question))
         self.query_one("#lines", Static).update("")
         if prompt.id in self._views:  # prepared ahead (or shown before an undo)
             self.show_view(self._views[prompt.id])
         else:
-            self.query_one("#lines", Static).update("preparing…")
+            self.query_one("#lines", Static).update("preparing… (type ahead: your answer is "
+                                                    "checked once it is ready)")
             self.prepare_view(prompt)
+
+    def _show_cue(self, prompt: Any) -> None:
+        assert self.session is not None
+        counts = self.session.counts()  # as Anki counts them, in the header
+        self.sub_title = (f"Review{f' · {self.scope}' if self.scope else ''} — New {counts.new}"
+                          f" · Learning {counts.learning} · Due {counts.due}")
+        self.query_one("#cue", Static).update(self._place(prompt))
 
     def _place(self, prompt: Any) -> str:
         palace = self.app.palace
@@ -197,6 +213,7 @@ class ReviewScreen(Screen):
             self.next_prompt()
             return
         self.view = view
+        shuffle_options(view)  # a choice's options in a fresh order every time it is shown
         code = "\n".join(view.lines)
         if view.prompt.kind == "cloze":
             self.query_one("#lines", Static).update(Syntax(code, "python", theme="ansi_dark",
@@ -210,26 +227,63 @@ class ReviewScreen(Screen):
         session.shown()
         self.phase = "asking"
         self.prefetch(list(session.queue[1:3]))
+        if self._pending is not None:  # Enter was pressed while it was preparing
+            pending, self._pending = self._pending, None
+            self._check(pending)
 
     # -- answering and rating --------------------------------------------------------------
 
     @on(Input.Submitted, "#answer")
     def check_answer(self, event: Input.Submitted) -> None:
         event.stop()
+        if self.phase == "loading" and self.session is not None:
+            self._pending = event.value
+            self.query_one("#lines", Static).update("preparing… your answer is checked as "
+                                                    "soon as the prompt is ready")
+            return
         if self.phase != "asking" or self.session is None:
             return
-        grade = self.session.answer(event.value, self.view)
+        self._check(event.value)
+
+    def _check(self, value: str) -> None:
+        assert self.session is not None
+        try:
+            grade = self.session.answer(value, self.view)
+        except AskAgain as exc:  # not an answer (a letter that is no option): ask again
+            self.query_one("#result", Static).update(Text(f"? {exc}", style="bold yellow"))
+            return
+        self._show_graded(grade)
+
+    def _show_graded(self, grade: Grade) -> None:
         self.phase = "graded"
         self.selected = grade.suggested_rating
-        self.query_one("#answer", Input).disabled = True
+        answer = self.query_one("#answer", Input)
+        answer.disabled = True
+        answer.display = False  # the answer is repeated in the verdict: room for the story
+        if self.view is not None and self.view.prompt.kind != "cloze":
+            self.query_one("#lines-box").display = False  # room for the verdict and story
         self.query_one("#result", Static).update(self._result_text(grade))
         self._show_rating()
         self.set_focus(None)
-        self.query_one("#result").scroll_visible(animate=False)
+        self.query_one("#review-body", VerticalScroll).scroll_to(y=0, animate=False)
+
+    def action_override(self) -> None:
+        """"I was right": the answer counts as right; the learner still picks the rating."""
+        if self.phase != "graded" or self.session is None or self.session.grade is None:
+            return
+        if self.session.grade.right:
+            return
+        grade = self.session.override()
+        assert grade is not None
+        self._show_graded(grade)
+        self.notify("Counted as right. Your answer is listed by `palace check --overrides` so "
+                    "the prompt can learn it.", title="I was right")
 
     def _result_text(self, grade: Grade) -> Text:
         label, style = VERDICT_STYLE[grade.verdict]
-        text = Text(label, style=style)
+        typed = self.session.answer_text if self.session else ""
+        text = Text("You: ", style="bold").append(typed[:200] or "(nothing)").append("   ")
+        text.append(label, style=style)
         if grade.detail:
             text.append(f"  {grade.detail}")
         if grade.diff:
@@ -237,18 +291,27 @@ class ReviewScreen(Screen):
         text.append("\nAnswer: ", style="bold").append(grade.expected)
         prompt = self.session.current if self.session else None
         if prompt is not None and prompt.explain:
-            text.append(f"\n{prompt.explain}", style="italic")
+            text.append("\n" + " ".join(prompt.explain.split()))
         if self.view is not None and self.view.story:
-            text.append("\n\nStory: ", style="bold").append(self.view.story)
+            story = " ".join(self.view.story.split())  # the TOML's line breaks are not the text's
+            text.append("\nStory: ", style="bold").append(story, style="italic")
         return text
 
     def _show_rating(self) -> None:
-        text = Text("Rate: ")
+        assert self.session is not None
+        intervals = self.session.preview()
+        text = Text("Rate ")
         for number, name in RATING_NAMES.items():
             chosen = number == self.selected
-            text.append(f" {number} {name} ", style="reverse bold" if chosen else "")
+            label = f"{number} {name} · {intervals.get(number, '?')}"
+            style = "reverse bold" if chosen else ""
+            text.append(f"▸{label}◂" if chosen else f" {label} ", style=style)
             text.append(" ")
-        text.append("  Enter accepts · u undo", style="dim")
+        hints = ["Enter accepts"]
+        grade = self.session.grade
+        if grade is not None and not grade.right:
+            hints.append("o I was right")
+        text.append("\n" + " · ".join(hints), style="dim")
         rating = self.query_one("#rating", Static)
         rating.update(text)
         rating.display = True
@@ -269,16 +332,19 @@ class ReviewScreen(Screen):
             self.dismiss_screen()
 
     def action_undo(self) -> None:
-        if self.session is None or self.phase == "loading":
+        if self.session is None:
             return
-        prompt = self.session.undo()
-        if prompt is None:
+        last = self.session.undo()
+        if last is None:
             self.notify("Nothing to undo in this session.")
             return
         self.query_one("#summary").display = False
-        self.query_one("#answer").display = True
-        self.notify(f"Undid the rating of {prompt.id}.")
+        self.notify(f"Undid the rating of {last.prompt.id}: rate it again.")
         self.next_prompt()
+        if last.grade is not None and last.prompt.id in self._views:
+            self.view = self._views[last.prompt.id]
+            self.session.grade, self.session.answer_text = last.grade, last.answer
+            self._show_graded(last.grade)
 
     # -- the end ---------------------------------------------------------------------------
 

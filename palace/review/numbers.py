@@ -1,0 +1,166 @@
+"""Reading a number the way a person writes one.
+
+'0.99', '.99', '99 %', '1e-4', '10^-4', '2.5 × 10^-4', '1,000', '100 800', '1/4', '50k',
+'65 episodes', 'about 79 %', 'eighty-four', 'minus one', 'negative 1', 'fifty thousand',
+'210x160x3', '64 × 7 × 7'. Arithmetic is evaluated by walking its syntax tree, allowing only
+numbers and + - * / (never eval). Nothing here raises on any text.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import re
+from dataclasses import dataclass
+
+MAX_NUMBER_CHARS = 60
+
+_UNITS = {w: i for i, w in enumerate(
+    "zero one two three four five six seven eight nine ten eleven twelve thirteen fourteen "
+    "fifteen sixteen seventeen eighteen nineteen".split())}
+_UNITS["oh"] = 0
+_TENS = {w: 10 * (i + 2) for i, w in enumerate(
+    "twenty thirty forty fifty sixty seventy eighty ninety".split())}
+_SCALES = {"hundred": 100, "thousand": 1_000, "million": 1_000_000, "billion": 1_000_000_000}
+_SIGN_WORDS = {"minus": -1, "negative": -1, "plus": 1, "positive": 1}
+_QUALIFIERS = re.compile(
+    r"^(?:about|around|roughly|approximately|approx\.?|circa|ca\.?|nearly|almost|exactly|"
+    r"just|only|~|≈|=|is)\s*", re.IGNORECASE)
+_SUFFIX = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+))\s*([km])$", re.IGNORECASE)
+_SCI = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+))\s*[x×*·]\s*10\s*(?:\^|\*\*)\s*([-+]?\d+)$")
+_POW = re.compile(r"^10\s*(?:\^|\*\*)\s*([-+]?\d+)$")
+_THOUSANDS = re.compile(r"^[-+]?\d{1,3}(?:[, ]\d{3})+(?:\.\d+)?$")
+_ARITHMETIC = re.compile(r"^[\d.\s+\-*/×x·()]+$")
+_TRAILING_WORD = re.compile(r"^(.*?\S)\s+[a-z][a-z\-']*$", re.IGNORECASE)
+_PERCENT = re.compile(r"\s*(?:%|percent|per\s*cent|pct)$", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class Number:
+    value: float
+    percent: bool = False  # written with a % sign (value already divided by 100)
+
+
+def _words(text: str) -> float | None:
+    """English number words: 'eighty-four', 'one hundred and five', 'fifty thousand'."""
+    words = text.lower().replace("-", " ").replace(",", " ").split()
+    if not words:
+        return None
+    sign = 1
+    if words[0] in _SIGN_WORDS:
+        sign = _SIGN_WORDS[words.pop(0)]
+        if not words:
+            return None
+    if len(words) == 1 and (n := _plain(words[0])) is not None:
+        return sign * n
+    total, current, seen = 0, 0, False
+    for word in words:
+        if word == "and" and seen:
+            continue
+        if word in _UNITS:
+            current += _UNITS[word]
+        elif word in _TENS:
+            current += _TENS[word]
+        elif word in _SCALES and (seen or word != "hundred"):
+            scale = _SCALES[word]
+            if scale == 100:
+                current = (current or 1) * 100
+            else:
+                total += (current or 1) * scale
+                current = 0
+        elif (n := _plain(word)) is not None and not seen:
+            current += n
+        else:
+            return None
+        seen = True
+    return sign * (total + current) if seen else None
+
+
+def _plain(s: str) -> float | None:
+    try:
+        value = float(s)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
+_ALLOWED_OPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
+                ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b}
+
+
+def _evaluate(node: ast.AST) -> float:
+    if isinstance(node, ast.Expression):
+        return _evaluate(node.body)
+    if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+        return float(node.value)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        value = _evaluate(node.operand)
+        return -value if isinstance(node.op, ast.USub) else value
+    if isinstance(node, ast.BinOp) and type(node.op) in _ALLOWED_OPS:
+        return _ALLOWED_OPS[type(node.op)](_evaluate(node.left), _evaluate(node.right))
+    raise ValueError("not plain arithmetic")
+
+
+def arithmetic(text: str) -> float | None:
+    """'210x160x3', '64 × 7 × 7', '10000 / 156', '1 - 0.21': numbers and + - * / only."""
+    if not _ARITHMETIC.match(text) or not re.search(r"\d\s*[+\-*/×x·]\s*[\d(.]", text):
+        return None
+    expression = re.sub(r"[×x·]", "*", text)
+    if "**" in expression:
+        return None
+    try:
+        value = _evaluate(ast.parse(expression, mode="eval"))
+    except (SyntaxError, ValueError, ZeroDivisionError, OverflowError, RecursionError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+def _bare(s: str) -> float | None:
+    """One number without words around it (no percent, no units)."""
+    s = s.strip()
+    if not s:
+        return None
+    if _THOUSANDS.match(s):
+        s = s.replace(",", "").replace(" ", "")  # '1,000' and '100 800' are one number
+    s = re.sub(r"^([-+])\s+", r"\1", s)
+    s = re.sub(r"(?<=\d)\s*[eE]\s*([-+]?)\s*(?=\d)", r"e\1", s)
+    if (value := _plain(s)) is not None:
+        return value
+    if m := _SUFFIX.match(s):
+        return float(m.group(1)) * (1_000 if m.group(2).lower() == "k" else 1_000_000)
+    if m := _SCI.match(s):
+        return float(m.group(1)) * 10.0 ** int(m.group(2))
+    if m := _POW.match(s):
+        return 10.0 ** int(m.group(1))
+    if (value := arithmetic(s)) is not None:
+        return value
+    return _words(s)
+
+
+def read_number(text: str) -> Number | None:
+    """The number in what a learner typed, or None when it is not one number."""
+    s = text.replace("−", "-").replace("_", "").replace("’", "'").strip()
+    if not s or len(s) > MAX_NUMBER_CHARS:
+        return None
+    s = s.rstrip(".!").strip()
+    for _ in range(3):
+        stripped = _QUALIFIERS.sub("", s).strip()
+        if stripped == s:
+            break
+        s = stripped
+    percent = False
+    if m := _PERCENT.search(s):
+        s, percent = s[: m.start()].strip(), True
+    # '65 episodes', '4 frames', '50,000 transitions', 'eighty-four pixels': drop trailing words
+    for _ in range(4):
+        if (value := _bare(s)) is not None:
+            if not math.isfinite(value) or abs(value) > 1e30:
+                return None
+            return Number(value / 100 if percent else value, percent)
+        m = _TRAILING_WORD.match(s)
+        if m is None:
+            return None
+        s = m.group(1).strip()
+        if not percent and (pm := _PERCENT.search(s)):
+            s, percent = s[: pm.start()].strip(), True
+    return None

@@ -17,4 +17,5 @@ COMMANDS: list[tuple[str, str]] = [
     ("export", "export"),
     ("import", "import_history"),
     ("export-anki", "export_anki"),
+    ("serve", "serve"),
 ]

@@ -31,6 +31,7 @@ This module writes files but draws nothing; the CLI (`palace train`) shows the p
 
 from __future__ import annotations
 
+import math
 import os
 import random
 import time
@@ -135,6 +136,14 @@ class TrainingSession:
     _last_saved_at: float = field(default_factory=time.monotonic)
     _save_every_s: float = LAST_EVERY_S
     _saved_once: bool = False
+    # Seconds of training before this process (from `last`; None for a checkpoint that
+    # predates the field), so every log of a resumed run keeps one clock.
+    wall_offset: float | None = 0.0
+    _started_at: float = field(default_factory=time.monotonic)
+
+    def wall_time(self) -> float:
+        """Seconds this run has trained, over all its processes (eval time included)."""
+        return (self.wall_offset or 0.0) + time.monotonic() - self._started_at
 
     # ---- checkpoints ----
     def _extra(self) -> dict[str, Any]:
@@ -142,6 +151,7 @@ class TrainingSession:
             "best_mean_return": self.best_mean_return,
             "recent_returns": list(self.recent_returns),
             "finished_episodes": self.finished_episodes,
+            "wall_time": round(self.wall_time(), 3),
         }
 
     def _save(self, kind: str, extra: dict[str, Any]) -> Path:
@@ -334,6 +344,9 @@ def resume_session(run_dir: str | os.PathLike[str], config: Config | None = None
     session.finished_episodes = int(extra.get("finished_episodes", payload["episode"]))
     session.best_mean_return = float(extra.get("best_mean_return", -float("inf")))
     session.recent_returns.extend(float(r) for r in extra.get("recent_returns", []))
+    wall = extra.get("wall_time")
+    session.wall_offset = float(wall) if isinstance(wall, int | float) and math.isfinite(wall) \
+        and wall >= 0 else None
     if extra.get("rng"):
         _restore_rng_states(session.agent, session.env, extra["rng"])
     replay_file = extra.get("replay_file")

@@ -175,3 +175,17 @@ def test_random_module_is_untouched_by_a_seeded_evaluation(one_torch_thread):
     evaluate(agent, env, episodes=1, epsilon=0.5, seed=1)
     assert random.random() == expected
     env.close()
+
+
+def test_the_run_clock_goes_on_across_a_resume(tmp_path, one_torch_thread):
+    config = get_preset("cartpole").with_overrides({"total_steps": "300", "learning_starts": "50"})
+    session = new_session(config, tmp_path)
+    _play(session)
+    trained = session.wall_time()
+    assert trained > 0
+    session.close()
+    resumed = resume_session(tmp_path, config.with_overrides({"total_steps": "400"}))
+    # The clock starts where `last` was written, not at zero.
+    assert resumed.wall_offset is not None and 0 < resumed.wall_offset <= trained
+    assert resumed.wall_time() >= resumed.wall_offset
+    resumed.close()

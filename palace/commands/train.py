@@ -265,6 +265,13 @@ def run(args: argparse.Namespace) -> int:
         if config.eval_interval > 0 else None
     with _StopRequest() as stop, MetricsLog(metrics_path, keep_episodes=session.finished_episodes
                                             if plan.resume else 0) as log, progress:
+        # One clock for both logs: the run's training time, kept in `last` (an older
+        # checkpoint without it: the time of the last episode row kept).
+        if session.wall_offset is None:
+            session.wall_offset = log.wall_offset
+        log.wall_offset = 0.0
+        if eval_log is not None:
+            eval_log.wall_offset = 0.0
         task = progress.add_task(unit, total=total, completed=done_so_far, **fields)
         fill_task = None
         for event in session.events(stop):
@@ -279,7 +286,7 @@ def run(args: argparse.Namespace) -> int:
                     fields.update(eps=f"{event.epsilon:.3f}", frames=event.frames)
                     progress.update(task, completed=event.step if by_steps else None, **fields)
             elif isinstance(event, EpisodeEvent):
-                log.write(event, time.monotonic() - started)
+                log.write(event, session.wall_time())
                 fields.update(reward=_fmt(event.total_reward, ".1f"), eps=f"{event.epsilon:.3f}",
                               frames=event.frames)
                 progress.update(task, completed=event.step if by_steps else event.episode,
@@ -292,7 +299,7 @@ def run(args: argparse.Namespace) -> int:
                                   highlight=False)
             elif isinstance(event, EvalEvent):
                 if eval_log is not None:
-                    eval_log.write(event, time.monotonic() - started)
+                    eval_log.write(event, session.wall_time())
                 wins = sum(r > 0 for r in event.returns)
                 console.print(f"evaluation at step {event.step}: mean return {event.mean:.2f} ± "
                               f"{event.std:.2f} over {len(event.returns)} episodes at ε = "

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 from test_app_support import tiny_palace
-from textual.widgets import DataTable, Input, Markdown
+from textual.widgets import Input, Markdown, Switch
 
 from palace.app import PalaceApp
-from palace.widgets.demo_panel import DemoPanel
+from palace.widgets.demo_panel import DemoPanel, ResultTable
 from palace.widgets.frame import FrameView
 from palace.widgets.plot import SeriesPlot
 
@@ -60,10 +60,12 @@ async def test_run_key_runs_the_demo_and_draws_every_block(app):
         results = panel.query_one("#demo-results")
         text = results.query_one(Markdown)
         assert "ε is 0.349" in text.source  # 0.9¹⁰ = 0.3487
-        table = results.query_one(DataTable)
-        assert table.row_count == 5 and [str(c.label) for c in table.columns.values()] == [
-            "episode", "ε[t]"]
-        assert [str(cell) for cell in table.get_row_at(1)] == ["1", "0.900"]
+        table = results.query_one(ResultTable)
+        assert table.row_count == 5 and table.block.columns == ["episode", "ε[t]"]
+        assert table.block.rows[1] == [1, "0.900"]
+        lines = [table.render_line(y).text for y in range(table.size.height)]
+        assert any("ε[t]" in line for line in lines)  # not read as markup
+        assert any(line.split() == ["1", "0.900"] for line in lines)
         plot = results.query_one(SeriesPlot)
         assert plot.series.lines["epsilon"][0] == 1.0
         frame = results.query_one(FrameView)
@@ -108,7 +110,7 @@ async def test_a_failed_run_clears_the_results_of_the_run_before(app):
         panel.run()
         await finish(app, pilot)
         assert panel.query_one("#demo-results").children
-        panel.query_one("#param-fail", Input).value = "yes"
+        panel.query_one("#param-fail", Switch).value = True
         await pilot.pause()
         panel.run()
         await finish(app, pilot)

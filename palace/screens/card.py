@@ -10,7 +10,7 @@ from textual.binding import Binding
 from textual.containers import VerticalScroll
 from textual.markup import escape
 from textual.screen import Screen
-from textual.widgets import Button, Footer, Header, Markdown, Static
+from textual.widgets import Button, Footer, Header, Input, Markdown, Static, Switch
 
 from palace.screens.room import RoomScreen
 from palace.widgets.code_view import CodeView
@@ -37,9 +37,22 @@ class CardScreen(Screen):
         Binding("b", "walk(-1)", "Previous", tooltip="Previous object"),
         Binding("d", "run_demo", "Run experiment", tooltip="Run the experiment with the values typed"),
         Binding("r", "quiz", "Quiz me", tooltip="Quiz me on this card's prompts"),
-        Binding("escape", "back", "Back", tooltip="Back to the room"),
+        Binding("escape", "back", "Back", tooltip="Back to the room (from a value box: leave the box)"),
         Binding("question_mark", "app.help", "Help", key_display="?"),
+        # Jumps along the card; they are listed under the title and on the help screen.
+        Binding("s", "jump('story')", "Story", show=False, tooltip="Jump to the scene (story)"),
+        Binding("m", "jump('meaning')", "Meaning", show=False, tooltip="Jump to what it means"),
+        Binding("c", "jump('code')", "Code", show=False, tooltip="Jump to the live code"),
+        Binding("e", "jump('demo')", "Experiment", show=False, tooltip="Jump to the experiment"),
+        Binding("p", "jump('prompts')", "Prompts", show=False, tooltip="Jump to the prompts"),
+        Binding("f", "fold", "Fold code", show=False, tooltip="Show long code whole, or fold it again"),
+        Binding("x", "reset_demo", "Reset values", show=False,
+                tooltip="Put the experiment's values back to their defaults"),
     ]
+
+    # section → the id of the widget a jump scrolls to the top
+    JUMPS = {"story": "section-story", "meaning": "section-meaning", "code": "section-code",
+             "demo": "section-demo", "prompts": "section-prompts"}
 
     def __init__(self, card_id: str) -> None:
         super().__init__(name=card_id)
@@ -54,9 +67,13 @@ class CardScreen(Screen):
         room, index = self.app.find_card(self.card_id)
         yield Header()
         with VerticalScroll(id="card"):
+            jumps = ["s story", "m meaning"] + (["c code"] if card.code else []) + (
+                ["e experiment"] if card.demo else []) + (["p prompts"] if card.prompts else [])
             yield Static(
                 f"[b]{escape(card.object)}[/b] — {escape(card.concept)}\n"
-                f"[dim]Room {room.number} · {escape(room.name)} · object {index + 1} of {len(room.cards)}[/dim]",
+                f"[dim]Room {room.number} · {escape(room.name)} · object {index + 1} of {len(room.cards)}"
+                f" · card {escape(card.id)}[/dim]\n"
+                f"[dim]jump: {' · '.join(jumps)}[/dim]",
                 id="card-title",
             )
             yield from _section("The scene — picture it", "story", Markdown(card.story))
@@ -67,16 +84,21 @@ class CardScreen(Screen):
             if card.paper_check:
                 yield from _section("Paper check", "paper-check", Markdown(card.paper_check))
             if card.code:
-                yield Static("[b]Live code[/b] — read from the running project", classes="section-title")
+                yield Static("[b]Live code[/b] — read from the running project",
+                             classes="section-title", id="section-code")
                 for n, ref in enumerate(card.code):
-                    yield CodeView(ref, id=f"code-{n}")
+                    yield CodeView(ref, focus=code_focus(card, ref), id=f"code-{n}")
             if card.demo:
-                yield Static("[b]Experiment[/b] — change a value, then Run", classes="section-title")
+                demo_name = card.demo.partition(":")[2]
+                yield Static(f"[b]Experiment[/b] — change a value, then Run "
+                             f"[dim](palace demo {room.number} {escape(demo_name)})[/dim]",
+                             classes="section-title", id="section-demo")
                 yield DemoPanel(card.demo, id="demo")
             if card.prompts:
                 count = len(card.prompts)
-                yield Static(f"[b]Test yourself[/b] — {count} prompt{'s' if count != 1 else ''}",
-                             classes="section-title")
+                yield Static(f"[b]Test yourself[/b] — {count} prompt{'s' if count != 1 else ''}"
+                             f" [dim](palace review {escape(card.id)})[/dim]",
+                             classes="section-title", id="section-prompts")
                 for prompt in card.prompts:
                     kind = PROMPT_KIND_NAMES.get(prompt.kind, prompt.kind)
                     yield Static(f"• {escape(prompt.question)} [dim]({kind})[/dim]", classes="prompt")
@@ -149,10 +171,51 @@ class CardScreen(Screen):
         self.app.open_review(scope=self.card_id)
 
     def action_back(self) -> None:
+        if isinstance(self.focused, Input | Switch):
+            # Escape in a value box leaves the box, not the card (and its results).
+            self.query_one("#card", VerticalScroll).focus()
+            return
         self.app.pop_screen()
+
+    def action_jump(self, section: str) -> None:
+        """Scroll the card so that a section's title is at the top."""
+        targets = self.query(f"#{self.JUMPS[section]}")
+        if not targets:
+            self.notify(f"This card has no {section} section.")
+            return
+        self.query_one("#card", VerticalScroll).scroll_to_widget(targets.first(), top=True,
+                                                                 animate=False)
+
+    def action_fold(self) -> None:
+        views = [v for v in self.query(CodeView) if v.folded or v.unfolded]
+        if not views:
+            self.notify("No code on this card is long enough to fold.")
+        for view in views:
+            view.toggle_fold()
+
+    def action_reset_demo(self) -> None:
+        panels = self.query(DemoPanel)
+        if panels:
+            panels.first().reset_params()
+        else:
+            self.notify("This card has no experiment.")
+
+
+def code_focus(card: Any, ref: str) -> list[str]:
+    """What the card says about one code ref: its clozes' hidden code and the `names` it cites."""
+    import re
+
+    focus = [p.fragment for p in card.prompts if p.kind == "cloze" and p.code == ref and p.fragment]
+    for name in ("story", "meaning", "why", "formula", "paper_check"):
+        for quoted in re.findall(r"`([^`\n]+)`", getattr(card, name) or ""):
+            quoted = quoted.strip()
+            # `q_target`, `load_state_dict`, `x.mul_(1.0 / 255.0)`: names and short code
+            if re.fullmatch(r"[A-Za-z_][\w.]*(\(.*\))?", quoted) and quoted not in focus:
+                focus.append(quoted.removesuffix("()"))
+    return focus
 
 
 def _section(title: str, name: str, body: Any) -> list[Any]:
     body.add_class("section-body")
     body.add_class(f"section-{name}")
-    return [Static(f"[b]{title}[/b]", classes="section-title"), body]
+    return [Static(f"[b]{title}[/b]", classes="section-title", id=f"section-{name}"), body]

@@ -10,13 +10,15 @@ from __future__ import annotations
 
 from typing import Any
 
+from rich import box
+from rich.table import Table as RichTable
 from rich.text import Text
 from textual import on, work
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.markup import escape
 from textual.widget import Widget
-from textual.widgets import Button, DataTable, Input, Label, LoadingIndicator, Markdown, Static
+from textual.widgets import Button, Input, Label, LoadingIndicator, Markdown, Static, Switch
 from textual.worker import get_current_worker
 
 from palace.demos import blocks
@@ -36,12 +38,8 @@ def block_widgets(block: Any) -> list[Widget]:
     if isinstance(block, blocks.Text):
         return [Markdown(block.markdown, classes="result-text")]
     if isinstance(block, blocks.Table):
-        table: DataTable = DataTable(show_cursor=False, zebra_stripes=True, classes="result-table")
-        # Text, not str: a cell such as "Q[s]" must not be read as markup
-        table.add_columns(*[Text(str(c)) for c in block.columns])
-        table.add_rows([[Text(str(cell)) for cell in row] for row in block.rows])
-        table.styles.height = min(len(block.rows) + 1, 16)
-        return ([Static(f"[b]{escape(block.title)}[/b]", classes="result-title")] if block.title else []) + [table]
+        title = [Static(f"[b]{escape(block.title)}[/b]", classes="result-title")] if block.title else []
+        return [*title, ResultTable(block)]
     if isinstance(block, blocks.Series):
         from palace.widgets.plot import SeriesPlot
 
@@ -49,6 +47,38 @@ def block_widgets(block: Any) -> list[Widget]:
     if isinstance(block, blocks.Image):
         return [image_column(block)]
     return [Static(f"(a result of type {type(block).__name__} that this panel cannot draw)")]
+
+
+class ResultTable(Static):
+    """A demo's table, every row and column on screen: cells wrap to the panel's width.
+
+    (A DataTable scrolls sideways when it is wider than the panel, and its scrollbar then hides
+    the last row; a rich table folds its cells instead, so nothing is cut off.)
+    """
+
+    DEFAULT_CSS = """
+    ResultTable { height: auto; width: 1fr; }
+    """
+
+    def __init__(self, block: blocks.Table) -> None:
+        super().__init__(table_renderable(block), classes="result-table")
+        self.block = block
+
+    @property
+    def row_count(self) -> int:
+        return len(self.block.rows)
+
+
+def table_renderable(block: blocks.Table) -> RichTable:
+    """The rich table for a Table block: columns fold rather than overflow, zebra rows."""
+    table = RichTable(box=box.SIMPLE_HEAD, header_style="bold", row_styles=["", "on #1c2030"],
+                      pad_edge=False, expand=False, collapse_padding=True)
+    for column in block.columns:
+        # Text, not str: a cell such as "Q[s]" must not be read as markup
+        table.add_column(Text(str(column)), overflow="fold")
+    for row in block.rows:
+        table.add_row(*[Text(str(cell)) for cell in row])
+    return table
 
 
 def image_column(block: blocks.Image) -> Vertical:
@@ -86,6 +116,33 @@ def result_widgets(results: list[Any]) -> list[Widget]:
     return widgets
 
 
+def command_line(ref: str, params: Any, raw: dict[str, str]) -> str | None:
+    """The `palace demo ROOM NAME key=value …` that prints the same results, or None.
+
+    Only the values that differ from their defaults are written; None for a demo that lives
+    outside the rooms' modules (`palace demo` could not find it).
+    """
+    from palace.demos import ROOM_MODULES
+
+    module, _, name = ref.partition(":")
+    number = next((n for n, m in enumerate(ROOM_MODULES.values(), 1) if m == module), None)
+    if number is None:
+        return None
+    parts = ["palace", "demo", str(number), name]
+    for param in params:
+        value = param.convert(raw[param.name]) if param.name in raw else param.default
+        if value != param.default:
+            text = str(value).lower() if isinstance(value, bool) else str(raw[param.name]).strip()
+            parts.append(f"{param.name}={_shell_word(text)}")
+    return " ".join(parts)
+
+
+def _shell_word(text: str) -> str:
+    import shlex
+
+    return shlex.quote(text)
+
+
 class DemoPanel(Vertical):
     """Parameters, Run, and the results of one `@demo`."""
 
@@ -97,11 +154,14 @@ class DemoPanel(Vertical):
     DemoPanel .param-input { width: 1fr; max-width: 30; }
     DemoPanel .param-error { color: $error; height: auto; }
     DemoPanel #demo-run-row { height: auto; }
+    DemoPanel #demo-run-row Button { margin-right: 2; }
     DemoPanel #demo-error { color: $error; display: none; }
     DemoPanel #demo-error.shown { display: block; }
     DemoPanel LoadingIndicator { height: 1; display: none; }
     DemoPanel.running LoadingIndicator { display: block; }
     DemoPanel #demo-results { height: auto; }
+    DemoPanel #demo-command { height: auto; color: $text-muted; display: none; }
+    DemoPanel #demo-command.shown { display: block; }
     DemoPanel .result-caption { color: $text-muted; height: auto; }
     DemoPanel .result-pictures { height: auto; }
     DemoPanel .result-picture { height: auto; width: 1fr; padding-right: 1; }
@@ -116,6 +176,7 @@ class DemoPanel(Vertical):
         self.state = "loading"  # loading → ready → running → done | error
         self.runs_finished = 0
         self.last_error: str | None = None
+        self.last_command: str | None = None
         self._run_number = 0
 
     def compose(self) -> ComposeResult:
@@ -123,9 +184,11 @@ class DemoPanel(Vertical):
         yield Vertical(id="demo-params")
         with Horizontal(id="demo-run-row"):
             yield Button("Run the experiment (d)", id="demo-run", variant="primary", disabled=True)
+            yield Button("Reset values (x)", id="demo-reset", disabled=True)
         yield LoadingIndicator()
         yield Static("", id="demo-error")
         yield Vertical(id="demo-results")
+        yield Static("", id="demo-command")
 
     def on_mount(self) -> None:
         self.load_demo()
@@ -148,21 +211,33 @@ class DemoPanel(Vertical):
         self.query_one("#demo-title", Static).update(f"[b]Experiment: {escape(demo.title)}[/b]{summary}")
         params = self.query_one("#demo-params", Vertical)
         for param in demo.params:
+            if param.type is bool:
+                field: Widget = Switch(bool(param.default), id=f"param-{param.name}",
+                                       classes="param-switch")
+            else:
+                field = Input(str(param.default), id=f"param-{param.name}", classes="param-input")
             params.mount(Horizontal(
                 Label(escape(f"{param.name} ({param.describe()})"), classes="param-label"),
-                Input(str(param.default), id=f"param-{param.name}", classes="param-input"),
+                field,
                 classes="param-row",
             ))
             params.mount(Static("", id=f"error-{param.name}", classes="param-error"))
         self.query_one("#demo-run", Button).disabled = False
+        self.query_one("#demo-reset", Button).disabled = False
 
     # -- parameters ------------------------------------------------------------------------
 
+    def _raw(self, param: Any) -> str:
+        """The typed text of one parameter (a switch reads as "true"/"false")."""
+        field = self.query_one(f"#param-{param.name}")
+        if isinstance(field, Switch):
+            return "true" if field.value else "false"
+        return field.value  # type: ignore[attr-defined]
+
     def _check(self, param: Any) -> str | None:
         """The inline error of one parameter's input, or None when it converts."""
-        value = self.query_one(f"#param-{param.name}", Input).value
         try:
-            param.convert(value)
+            param.convert(self._raw(param))
         except Exception as exc:
             return one_line(exc)
         return None
@@ -183,8 +258,27 @@ class DemoPanel(Vertical):
         self.run()
 
     @on(Button.Pressed, "#demo-run")
-    def _pressed(self) -> None:
+    def _pressed(self, event: Button.Pressed) -> None:
+        event.stop()
         self.run()
+
+    @on(Button.Pressed, "#demo-reset")
+    def _reset_pressed(self, event: Button.Pressed) -> None:
+        event.stop()
+        self.reset_params()
+
+    def reset_params(self) -> None:
+        """Every parameter back to its default (the results stay until the next Run)."""
+        if self.demo is None:
+            return
+        for param in self.demo.params:
+            field = self.query_one(f"#param-{param.name}")
+            if isinstance(field, Switch):
+                field.value = bool(param.default)
+            else:
+                field.value = str(param.default)  # type: ignore[attr-defined]
+                field.remove_class("-invalid")
+            self.query_one(f"#error-{param.name}", Static).update("")
 
     # -- running ---------------------------------------------------------------------------
 
@@ -197,9 +291,11 @@ class DemoPanel(Vertical):
         for param in self.demo.params:
             error = self._check(param)
             if error is not None:
-                self._fail(error)
+                # Said once, beside the value that is wrong; the results of older values go.
+                self.query_one(f"#error-{param.name}", Static).update(escape(error))
+                self._fail(error, inline=True)
                 return
-            raw[param.name] = self.query_one(f"#param-{param.name}", Input).value
+            raw[param.name] = self._raw(param)
         self._run_number += 1
         self.state = "running"
         self.add_class("running")
@@ -217,9 +313,10 @@ class DemoPanel(Vertical):
                                           run_number)
             return
         if not worker.is_cancelled:
-            self.app.call_from_thread(self._show_results, list(results or []), run_number)
+            self.app.call_from_thread(self._show_results, list(results or []), run_number, raw)
 
-    async def _show_results(self, results: list[Any], run_number: int) -> None:
+    async def _show_results(self, results: list[Any], run_number: int,
+                            raw: dict[str, str] | None = None) -> None:
         if run_number != self._run_number:
             return  # a newer run was started meanwhile
         area = self.query_one("#demo-results", Vertical)
@@ -230,19 +327,36 @@ class DemoPanel(Vertical):
             self._fail(f"cannot draw the results: {one_line(exc)}", run_number)
             return
         await area.mount_all(widgets)
+        self._show_command(raw or {})
         self.state = "done"
         self.runs_finished += 1
         self.remove_class("running")
 
-    def _fail(self, message: str, run_number: int | None = None) -> None:
+    def _show_command(self, raw: dict[str, str]) -> None:
+        command = None
+        if self.demo is not None:
+            try:
+                command = command_line(self.ref, self.demo.params, raw)
+            except Exception:  # the values ran, so they convert; never fail a drawn result
+                command = None
+        self.last_command = command
+        line = self.query_one("#demo-command", Static)
+        line.update(escape(f"The same from a shell: {command}") if command else "")
+        line.set_class(command is not None, "shown")
+
+    def _fail(self, message: str, run_number: int | None = None, *, inline: bool = False) -> None:
         if run_number is not None and run_number != self._run_number:
             return
         self.state = "error"
         self.last_error = message
         self.remove_class("running")
         error = self.query_one("#demo-error", Static)
-        error.update(escape(message))
-        error.add_class("shown")
-        if run_number is not None:  # a run that ended badly: its older results no longer apply
+        # An inline error is already shown beside its parameter: the panel does not repeat it.
+        error.update("" if inline else escape(message))
+        error.set_class(not inline, "shown")
+        if run_number is not None:
             self.runs_finished += 1
+        if run_number is not None or inline:
+            # The results on screen belong to other values: an error never sits above an old plot.
             self.query_one("#demo-results", Vertical).remove_children()
+            self.query_one("#demo-command", Static).remove_class("shown")

@@ -22,6 +22,7 @@ Layout of the saved dict (format version 1):
 from __future__ import annotations
 
 import os
+import re
 import secrets
 from collections.abc import Mapping
 from contextlib import suppress
@@ -172,7 +173,111 @@ def load_checkpoint(path: str | os.PathLike[str], map_location: Any = "cpu") -> 
     missing = [key for key in _REQUIRED if key not in payload]
     if missing:
         raise CheckpointError(f"{path}: checkpoint lacks {', '.join(missing)}")
+    check_extra(payload.get("extra"), path)
     return payload
+
+
+_REPLAY_NAME = re.compile(r"replay-\d{1,15}\.pt\Z")
+MAX_ACTIONS = 256  # actions are stored as uint8 in the replay buffers
+MAX_RECENT = 10_000
+
+
+def check_extra(extra: Any, path: str | os.PathLike[str]) -> None:
+    """The caller's values a resume reads back (counters, returns, RNG states, the replay
+    file's name) have the types and ranges a save writes; a crafted one is a CheckpointError."""
+    import math
+
+    if extra is None:
+        return
+
+    def bad(what: str) -> CheckpointError:
+        return CheckpointError(f"{path}: damaged checkpoint extra: {what}")
+
+    def number(value: Any) -> bool:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+
+    if not isinstance(extra, dict):
+        raise bad("not a table of values")
+    episodes = extra.get("finished_episodes", 0)
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or not 0 <= episodes < 2**53:
+        raise bad(f"finished_episodes {episodes!r:.40}")
+    best = extra.get("best_mean_return", -math.inf)
+    if not number(best) or math.isnan(best) or best == math.inf:
+        raise bad(f"best_mean_return {best!r:.40}")
+    recent = extra.get("recent_returns", [])
+    if not isinstance(recent, list) or len(recent) > MAX_RECENT or not all(
+            number(r) and math.isfinite(r) for r in recent):
+        raise bad("recent_returns is not a list of finite numbers")
+    replay_file = extra.get("replay_file")
+    if replay_file is not None and (not isinstance(replay_file, str)
+                                    or not _REPLAY_NAME.match(replay_file)):
+        # A name beside `last`, never a path: "../../x" or "/etc/x" would read elsewhere.
+        raise bad(f"replay_file {replay_file!r:.60} is not a replay-<step>.pt name")
+    rng = extra.get("rng")
+    if rng:
+        ok = isinstance(rng, dict) and isinstance(rng.get("agent"), list) \
+            and len(rng["agent"]) == 3 and isinstance(rng["agent"][1], list) \
+            and len(rng["agent"][1]) == 625 \
+            and all(isinstance(v, int) and 0 <= v < 2**32 for v in rng["agent"][1]) \
+            and isinstance(rng.get("env"), dict) and isinstance(rng.get("action_space"), dict)
+        if ok:
+            ok = _bit_generator_state_ok(rng["env"]) and _bit_generator_state_ok(rng["action_space"])
+        if not ok:
+            raise bad("rng holds no random generator states")
+
+
+def _bit_generator_state_ok(state: dict[str, Any]) -> bool:
+    """numpy accepts this bit generator state (tried on a fresh generator, not the env's)."""
+    import numpy as np
+
+    name = state.get("bit_generator")
+    if name not in ("PCG64", "PCG64DXSM", "MT19937", "Philox", "SFC64"):
+        return False
+    try:
+        getattr(np.random, name)().state = state
+    except (ValueError, TypeError, KeyError, OverflowError):
+        return False
+    return True
+
+
+def _check_sizes(payload: Mapping[str, Any], config: Config, path: Any) -> None:
+    """Refuse a network the saved tensors do not hold, before building anything real.
+
+    The config and architecture can name any size (n_actions 1e20, mlp_hidden 100000); the
+    network is first built on torch's `meta` device (shapes only, no memory) and its shapes
+    compared with the tensors actually in the file."""
+    import torch
+
+    from dqn.network import build_network
+
+    arch = payload["architecture"]
+    try:
+        obs_shape = tuple(int(d) for d in arch["obs_shape"])
+        n_actions = int(arch["n_actions"])
+    except (KeyError, TypeError, ValueError, OverflowError):
+        raise CheckpointError(f"{path}: its architecture description is damaged") from None
+    if not 1 <= len(obs_shape) <= 3 or not all(1 <= d <= 4096 for d in obs_shape):
+        raise CheckpointError(f"{path}: observation shape {obs_shape} is not one this dqn builds")
+    if not 1 <= n_actions <= MAX_ACTIONS:
+        raise CheckpointError(f"{path}: {n_actions} actions (this dqn stores 1..{MAX_ACTIONS})")
+    agent_state = payload.get("agent")
+    saved = agent_state.get("q_online") if isinstance(agent_state, Mapping) else None
+    if not isinstance(saved, Mapping) or not all(isinstance(t, torch.Tensor)
+                                                 for t in saved.values()):
+        raise CheckpointError(f"{path}: holds no q_online weights")
+    try:
+        with torch.device("meta"):
+            shapes = {name: list(t.shape) for name, t in
+                      build_network(config, obs_shape, n_actions).state_dict().items()}
+    except (ValueError, TypeError, RuntimeError, OverflowError) as exc:
+        raise CheckpointError(f"{path}: its config builds no network ({_one_line(exc)})") from None
+    held = {name: list(t.shape) for name, t in saved.items()}
+    if shapes != held:
+        wrong = next((n for n in shapes if shapes[n] != held.get(n)), None) or \
+            next(iter(set(held) - set(shapes)), "?")
+        raise CheckpointError(f"{path}: weights do not fit the network its config asks for "
+                              f"({wrong}: {shapes.get(wrong)} built, {held.get(wrong)} saved); "
+                              "nothing was built")
 
 
 def load_agent(
@@ -213,11 +318,9 @@ def agent_from_payload(
     except (ConfigError, TypeError, ValueError, KeyError) as exc:
         raise CheckpointError(f"{path}: its config does not fit this dqn ({_one_line(exc)})") from None
     arch = payload["architecture"]
-    try:
-        obs_shape = tuple(int(d) for d in arch["obs_shape"])
-        n_actions = int(arch["n_actions"])
-    except (KeyError, TypeError, ValueError):
-        raise CheckpointError(f"{path}: its architecture description is damaged") from None
+    _check_sizes(payload, config, path)  # before anything real is built
+    obs_shape = tuple(int(d) for d in arch["obs_shape"])
+    n_actions = int(arch["n_actions"])
     agent = AgentDQN(config, obs_shape=obs_shape, n_actions=n_actions, device=device)
     expected = describe_architecture(agent.q_online, obs_shape, n_actions)
     if expected["network"] != arch.get("network") or expected["parameters"] != arch.get(

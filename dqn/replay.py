@@ -27,6 +27,7 @@ from dqn.replay_base import (
     ReplayMemory,
     _action_table,
     _seed_from_global,
+    check_claimed_size,
     load_file,
     save_file,
 )
@@ -142,6 +143,9 @@ class ReplayBuffer:
     @classmethod
     def _from_payload(cls, data: dict[str, Any], where: str, device: torch.device | str,
                       map_env2model: Callable[[int], int]) -> ReplayBuffer:
+        if not isinstance(data, dict):
+            raise ReplayFileError(f"{where}: not a valid replay buffer file (no buffer table)")
+        check_claimed_size(where, data, "state_shape", "states", copies=2)
         try:
             dtype = {"torch.uint8": torch.uint8, "torch.float32": torch.float32}[data["state_dtype"]]
             size, count, pos = int(data["size"]), int(data["count"]), int(data["pos"])

@@ -87,6 +87,33 @@ def save_file(payload: dict[str, Any], path: Path) -> None:
     write_atomic(path, payload)
 
 
+def check_claimed_size(where: str, data: dict[str, Any], shape_key: str, tensor_key: str,
+                       copies: int) -> None:
+    """Refuse a file whose `size` and shape would allocate more than the machine's memory, or
+    whose shape is not that of the tensors it holds, before a buffer is built (a crafted file
+    claiming 1e10 entries is a ReplayFileError, not an allocation failure)."""
+    try:
+        size = int(data["size"])
+        shape = tuple(int(d) for d in data[shape_key])
+        stored = data[tensor_key]
+    except (KeyError, TypeError, ValueError, OverflowError) as error:
+        raise ReplayFileError(f"{where}: not a valid replay buffer file ({error})") from None
+    if not isinstance(stored, Tensor) or tuple(stored.shape[1:]) != shape \
+            or not 1 <= len(shape) <= 3 or not all(1 <= d <= 4096 for d in shape):
+        raise ReplayFileError(f"{where}: not a valid replay buffer file (its shape {shape} is not "
+                              "that of the tensors it holds)")
+    per_item = copies * max(1, stored.element_size()) * int(np.prod(shape)) + 8
+    need = size * per_item
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        memory = 2**40
+    if not 1 <= size or need > memory or stored.shape[0] > size:
+        raise ReplayFileError(f"{where}: claims {size:,} entries ({need / 2**30:,.1f} GiB, "
+                              f"{stored.shape[0]:,} stored), more than this machine's "
+                              f"{memory / 2**30:,.1f} GiB of memory or its own contents")
+
+
 def load_file(path: Path, kind: str) -> dict[str, Any]:
     if not path.is_file():
         raise ReplayFileError(f"{path}: no such replay buffer file")

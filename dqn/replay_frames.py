@@ -42,6 +42,7 @@ from dqn.replay_base import (
     ReplayFileError,
     _action_table,
     _seed_from_global,
+    check_claimed_size,
     load_file,
     save_file,
 )
@@ -245,6 +246,7 @@ class FrameReplayBuffer:
                   map_env2model: Callable[[int], int] = identity_action) -> FrameReplayBuffer:
         """Load a buffer written by `save`; anything else raises ReplayFileError."""
         data = load_file(Path(file_path), "frames")
+        check_claimed_size(str(file_path), data, "frame_shape", "frames", copies=1)
         try:
             buffer = cls(int(data["size"]), data["frame_shape"], int(data["stack"]),
                          int(data["batch_size"]), device, map_env2model, seed=0)

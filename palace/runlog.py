@@ -11,6 +11,7 @@ on an Agg canvas of its own, so no global backend is switched and no window can 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from collections.abc import Sequence
@@ -67,12 +68,18 @@ class _CsvLog:
         self.wall_offset = float(kept[-1]["wall_time"]) if kept else 0.0
         # The kept rows go to a temp file that replaces the CSV whole: a crash right here
         # leaves the old CSV, never a half-written one.
-        tmp = self.path.with_name(f".{self.path.name}.tmp")
-        with open(tmp, "w", newline="", encoding="utf-8") as f:
-            writer = csv.DictWriter(f, fieldnames=self.fields)
+        # (palace.paths.write_file: an O_EXCL temp name, never a link planted beside the CSV.)
+        from palace.paths import write_file
+
+        def fill(fh: Any) -> None:
+            text = io.TextIOWrapper(fh, encoding="utf-8", newline="")
+            writer = csv.DictWriter(text, fieldnames=self.fields)
             writer.writeheader()
             writer.writerows(kept)
-        os.replace(tmp, self.path)
+            text.flush()
+            text.detach()
+
+        write_file(self.path, fill, what="the metrics log")
         self._file = open(self.path, "a", newline="", encoding="utf-8")  # noqa: SIM115
         self._writer = csv.DictWriter(self._file, fieldnames=self.fields)
 
@@ -245,9 +252,9 @@ def plot_metrics(
     if title:
         fig.suptitle(title)
     png_path = Path(png_path)
-    tmp = png_path.with_name(f".{png_path.name}.tmp")
-    fig.savefig(tmp, format="png", dpi=80)
-    os.replace(tmp, png_path)
+    from palace.paths import write_file
+
+    write_file(png_path, lambda fh: fig.savefig(fh, format="png", dpi=80), what="the plot")
     return png_path
 
 

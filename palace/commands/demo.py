@@ -96,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
 
     from palace.render import render_blocks
 
+    if args.width is not None and not 20 <= args.width <= 1000:
+        raise PalaceError(f"--width {args.width}: choose 20..1000 columns")
     console = Console(width=args.width) if args.width else Console()
     if args.list:
         list_demos(console)

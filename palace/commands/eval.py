@@ -7,8 +7,9 @@ import math
 import os
 from pathlib import Path
 
-from palace.commands.values import whole_number
+from palace.commands.values import device_name, whole_number
 from palace.errors import PalaceError
+from palace.paths import check_target, write_file
 
 HELP = "evaluate a checkpoint: mean ± std return over N episodes, optionally a GIF of one"
 
@@ -49,9 +50,10 @@ def _check(args: argparse.Namespace) -> tuple[Path, int, float, int | None, Path
     seed = None
     if args.seed is not None:
         seed = whole_number("--seed", args.seed, minimum=0)
+    device_name("--device", args.device)
     gif = None
     if args.gif is not None:
-        gif = Path(args.gif)
+        gif = check_target(args.gif, "--gif")  # not a folder, link, FIFO… checked before playing
         if gif.suffix.lower() != ".gif":
             raise PalaceError(f"--gif {gif}: the file name must end in .gif")
         folder = gif.parent
@@ -67,14 +69,10 @@ def write_gif(frames: list, path: Path, fps: int = 30) -> Path:
     from PIL import Image
 
     images = [Image.fromarray(frame) for frame in frames]
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=max(1, round(1000 / fps)), loop=0, optimize=False)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    # An O_EXCL temp name beside the target (never a link planted there), then a rename.
+    return write_file(path, lambda fh: images[0].save(
+        fh, format="GIF", save_all=True, append_images=images[1:],
+        duration=max(1, round(1000 / fps)), loop=0, optimize=False), what="--gif")
 
 
 def cartpole_frame(env: object, width: int = 300, height: int = 200) -> object:

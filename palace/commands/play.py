@@ -23,8 +23,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def check_common(args: argparse.Namespace, checkpoint: str | None) -> None:
     """Refuse absurd values and broken checkpoints before the screen opens."""
-    if not 0.25 <= args.speed <= 2.0:
+    if not 0.25 <= args.speed <= 2.0:  # (NaN is outside too)
         raise PalaceError(f"--speed {args.speed:g} is outside 0.25..2")
+    if args.seed is not None and not 0 <= args.seed < 2**32:
+        raise PalaceError(f"--seed {args.seed}: must be 0..{2**32 - 1}")
     if checkpoint is not None:
         from dqn.checkpoint import CheckpointError
         from palace.pong import load_pong_agent

@@ -15,6 +15,7 @@ Every argument is checked before torch is imported, so a typo costs nothing. The
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import signal
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from palace.commands.values import whole_number
+from palace.commands.values import device_name, whole_number
 from palace.errors import PalaceError
 
 if TYPE_CHECKING:
@@ -51,8 +52,22 @@ examples:
 """
 
 
+def _hyperparameters() -> str:
+    """Every config field with its help text, for `palace train --help`."""
+    import textwrap
+
+    from dqn.config import Config
+
+    lines = ["hyperparameters (--set KEY=VALUE; defaults: palace train --preset NAME shows "
+             "none, see dqn/config.py):"]
+    for key, text in Config.help_lines():
+        lines.append(textwrap.fill(text, width=96, initial_indent=f"  {key:<24}",
+                                   subsequent_indent=" " * 26))
+    return "\n".join(lines)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.epilog = EPILOG
+    parser.epilog = EPILOG + "\n" + _hyperparameters()
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     # Values are taken as text and checked in `validate`, so that every refusal is one line
     # ("palace: error: ...") rather than argparse's usage dump.
@@ -114,6 +129,80 @@ def _check_writable(run_dir: Path) -> None:
         raise PalaceError(f"--run-dir {run_dir}: cannot write there ({exc.strerror or exc})") from None
 
 
+SEED_LIMIT = 2**32  # numpy's legacy seeding, hence every seeded part, takes 0..2^32-1
+
+
+def _check_runnable(config: Config, where: str) -> None:
+    """What the config's values allow but this machine or library cannot do, in one line:
+    a seed numpy refuses, an env id Gymnasium does not know, a replay buffer larger than memory."""
+    if not 0 <= config.seed < SEED_LIMIT:
+        raise PalaceError(f"{where}seed {config.seed}: must be 0..{SEED_LIMIT - 1} "
+                          "(numpy seeds take 32 bits)")
+    import gymnasium as gym
+
+    from dqn.envs import register_ale
+
+    register_ale()
+    if config.env_id not in gym.registry:
+        import difflib
+
+        near = difflib.get_close_matches(config.env_id, list(gym.registry), n=1)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        raise PalaceError(f"{where}env_id {config.env_id!r}: no such Gymnasium environment{hint}")
+    need = _replay_bytes(config, gym)
+    total = _physical_memory()
+    if need is not None and total is not None and need > total:
+        raise PalaceError(f"{where}buffer_size {config.buffer_size:,}: the replay buffer needs "
+                          f"{need / 2**30:,.1f} GiB, more than this machine's "
+                          f"{total / 2**30:,.1f} GiB; lower --set buffer_size")
+
+
+def _replay_bytes(config: Config, gym: Any) -> int | None:
+    """Bytes the replay buffer will allocate (states twice, or one frame per slot)."""
+    if config.pipeline == "vector":
+        try:
+            env = gym.make(config.env_id)
+            shape = env.observation_space.shape or (1,)
+            env.close()
+        except Exception:  # noqa: BLE001 — the env's own error comes when training builds it
+            return None
+        import math
+
+        per_state = 4 * math.prod(int(d) for d in shape)  # float32
+        return config.buffer_size * (2 * per_state + 6)
+    frame = config.resize * config.resize
+    if config.replay == "frames":
+        return config.buffer_size * (frame + 8)
+    return config.buffer_size * (2 * config.concatenate * frame + 6)
+
+
+def _check_logs(run_dir: Path) -> None:
+    """metrics.csv and eval.csv, which a resume rewrites up to its checkpoint, are readable."""
+    from palace.runlog import EVAL_FIELDS, FIELDS, _read_rows
+
+    for name, fields, key in (("metrics.csv", FIELDS, "episode"), ("eval.csv", EVAL_FIELDS, "step")):
+        path = run_dir / name
+        if not os.path.lexists(path):
+            continue
+        if path.is_symlink() or not path.is_file():
+            raise PalaceError(f"{path}: is not a regular file (the run's {name})")
+        try:
+            for row in _read_rows(path, fields):
+                int(row[key])
+        except (ValueError, TypeError, KeyError, csv.Error, UnicodeDecodeError) as exc:
+            raise PalaceError(f"{path}: unreadable ({' '.join(str(exc).split())[:100]}); "
+                              "move it aside to resume without it") from None
+        except OSError as exc:
+            raise PalaceError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+def _physical_memory() -> int | None:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 def _default_run_dir(preset: str) -> Path:
     base = Path("runs") / f"{preset}-{time.strftime('%Y%m%d-%H%M%S')}"
     candidate, n = base, 1
@@ -134,7 +223,7 @@ def validate(args: argparse.Namespace) -> TrainPlan:
         budget = {"total_steps": _positive_int("--steps", args.steps), "episodes": 0}
     if args.episodes is not None:
         budget = {"episodes": _positive_int("--episodes", args.episodes), "total_steps": 0}
-    device = {"device": args.device} if args.device else {}
+    device = {"device": device_name("--device", args.device)} if args.device is not None else {}
 
     if args.resume is not None:
         for flag, value in (("--preset", args.preset), ("--seed", args.seed),
@@ -155,8 +244,23 @@ def validate(args: argparse.Namespace) -> TrainPlan:
             config = config.with_overrides({**budget, **device})
         except FileNotFoundError:
             raise PalaceError(f"--resume {run_dir}: no config.json in it") from None
-        except (ValueError, ConfigError) as exc:  # JSONDecodeError is a ValueError
-            raise PalaceError(f"{config_path}: {exc}") from None
+        except IsADirectoryError:
+            raise PalaceError(f"{config_path}: is a folder, not the run's config") from None
+        except (ValueError, ConfigError, TypeError, AttributeError, RecursionError) as exc:
+            # JSONDecodeError and UnicodeDecodeError are ValueErrors; a list or a number
+            # where an object belongs is a TypeError or AttributeError in from_dict.
+            raise PalaceError(f"{config_path}: not a run config "
+                              f"({' '.join(str(exc).split())[:100]})") from None
+        except OSError as exc:
+            raise PalaceError(f"{config_path}: cannot read ({exc.strerror or exc})") from None
+        _check_logs(run_dir)
+        _check_runnable(config, f"{config_path}: ")
+        from palace.paths import clean_stale_temps
+
+        # Saves cut short (a kill, a power cut) leave temp files beside last/best and the
+        # replay file; an hour-old one belongs to no save under way.
+        clean_stale_temps(run_dir, (".last.*.tmp", ".best.*.tmp", ".replay-*.tmp*",
+                                    ".metrics.*.tmp", ".*.json.*.tmp"))
         _check_writable(run_dir)
         return TrainPlan(config=config, run_dir=run_dir, resume=True)
 
@@ -171,6 +275,7 @@ def validate(args: argparse.Namespace) -> TrainPlan:
         check_combination(config)
     except ConfigError as exc:
         raise PalaceError(f"{exc}") from None
+    _check_runnable(config, "")
     run_dir = Path(args.run_dir) if args.run_dir else _default_run_dir(config.preset)
     if (run_dir / "last").exists():
         raise PalaceError(f"--run-dir {run_dir}: already holds a run; continue it with "

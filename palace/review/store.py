@@ -10,10 +10,11 @@ a one-line `PalaceError` and left byte-for-byte untouched.
 
 from __future__ import annotations
 
+import os
 import sqlite3
 import threading
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from palace import paths
@@ -154,53 +155,145 @@ def _statements(script: str) -> list[str]:
     return [s.strip() for s in script.split(";") if s.strip()]
 
 
-def connect(path: Path | None = None, *, upgrade: bool = True) -> sqlite3.Connection:
+class PalaceConnection(sqlite3.Connection):
+    """A connection that knows whether it may write (`read_only`: the file or its folder is
+    not writable, so the palace shows the history and says ratings are not kept)."""
+
+    read_only: bool = False
+
+
+class DatabaseBusy(PalaceError):
+    """Another palace held the write lock longer than busy_timeout: nothing was written."""
+
+
+def connect(path: Path | None = None, *, upgrade: bool = True) -> PalaceConnection:
     """Open (creating or upgrading if needed) the review database and return the connection.
 
-    The connection is in autocommit mode: write through `transaction(conn)`.
+    The connection is in autocommit mode: write through `transaction(conn)`. A file that is
+    not writable opens read-only (`conn.read_only`); one that is refused (corrupt, foreign,
+    newer, or a migration that fails) is left byte-for-byte as it was, with no -wal, -shm or
+    -journal file left beside it.
     """
     path = db_path() if path is None else path
-    # One opening at a time in this process: the map's and a card's workers open the database
-    # together on a first start, and `inspect` of a file that another thread is creating read
-    # it half made (a fresh home was once refused as "another program's file").
-    with _OPENING:
+    # One opening at a time in this process (the map's and a card's workers open the database
+    # together on a first start) and across processes (an flock on the data folder itself, so
+    # no lock file appears beside the database): `inspect` of a file another opener is
+    # creating read it half made, and four processes on a fresh folder hit "database is locked".
+    with _OPENING, _folder_lock(path.parent):
         return _connect(path, upgrade)
 
 
 _OPENING = threading.Lock()
+_SIDE_FILES = ("-wal", "-shm", "-journal")
 
 
-def _connect(path: Path, upgrade: bool) -> sqlite3.Connection:
-    version = inspect(path) if path.exists() else 0
+@contextmanager
+def _folder_lock(folder: Path) -> Iterator[None]:
+    try:
+        import fcntl
+    except ImportError:  # Windows: the in-process lock only
+        yield
+        return
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        yield  # the folder's own problem is reported when the file is opened
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _connect(path: Path, upgrade: bool) -> PalaceConnection:
+    if path.exists() and not path.is_file():
+        raise PalaceError(f"{path}: is a folder (or not a regular file), not the review "
+                          f"database; {_move_aside_hint(path)}")
+    exists = path.exists()
+    version = inspect(path) if exists else 0
+    folder_writable = os.access(path.parent, os.W_OK | os.X_OK)
+    if (exists and not os.access(path, os.W_OK)) or not folder_writable:
+        if not exists:
+            raise PalaceError(f"{path.parent}: the data folder is not writable, so no review "
+                              "database can be created there; use --data-dir DIR")
+        return _connect_read_only(path, version)
+    before = {suffix for suffix in _SIDE_FILES if Path(f"{path}{suffix}").exists()}
     try:
         conn = sqlite3.connect(path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None,
-                               check_same_thread=False)
+                               check_same_thread=False, factory=PalaceConnection)
     except sqlite3.Error as exc:
         raise PalaceError(f"{path}: cannot open the review database ({_one_line(exc)})") from None
     conn.row_factory = sqlite3.Row
     try:
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
+        conn.execute("PRAGMA foreign_keys = ON")
+        # Migrate first, in the file's own journal mode: a migration that fails rolls back
+        # and leaves the file exactly as it was (WAL is switched on only once it is ours).
+        if upgrade and version < SCHEMA_VERSION:
+            migrate(conn)
         conn.execute("PRAGMA journal_mode = WAL")
         # NORMAL in WAL mode: a killed process loses no commit; only a power cut may drop the
         # last few (FULL would fsync every rating).
         conn.execute("PRAGMA synchronous = NORMAL")
-        conn.execute("PRAGMA foreign_keys = ON")
-        if upgrade and version < SCHEMA_VERSION:
-            migrate(conn)
     except sqlite3.DatabaseError as exc:
         conn.close()
-        raise PalaceError(f"{path}: cannot prepare the review database ({_one_line(exc)})") from None
+        _remove_new_side_files(path, before)
+        raise PalaceError(f"{path}: cannot prepare the review database ({_one_line(exc)}); "
+                          "it was left as it was") from None
     except BaseException:
         conn.close()
+        _remove_new_side_files(path, before)
         raise
+    return conn
+
+
+def _remove_new_side_files(path: Path, before: set[str]) -> None:
+    """The -wal/-shm/-journal files this opening created (SQLite removes them on close; a
+    refused file must not keep one it never had)."""
+    for suffix in _SIDE_FILES:
+        side = Path(f"{path}{suffix}")
+        if suffix not in before and side.exists():
+            with suppress(OSError):
+                side.unlink()
+
+
+def _connect_read_only(path: Path, version: int) -> PalaceConnection:
+    if version < SCHEMA_VERSION:
+        raise PalaceError(f"{path}: read-only and written by an older palace (schema {version}), "
+                          "so it cannot be upgraded; make it writable (chmod u+w) and try again")
+    no_wal = not Path(f"{path}-wal").exists()
+    uri = f"{path.resolve().as_uri()}?mode=ro" + ("&immutable=1" if no_wal else "")
+    try:
+        conn = sqlite3.connect(uri, uri=True, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None,
+                               check_same_thread=False, factory=PalaceConnection)
+        conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
+    except sqlite3.Error as exc:
+        raise PalaceError(f"{path}: cannot open the read-only review database "
+                          f"({_one_line(exc)})") from None
+    conn.row_factory = sqlite3.Row
+    conn.read_only = True
     return conn
 
 
 @contextmanager
 def transaction(conn: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
     """BEGIN IMMEDIATE … COMMIT: the write lock is taken up front, so a second instance waits
-    (busy_timeout) instead of failing halfway; on any error nothing is written."""
-    conn.execute("BEGIN IMMEDIATE")
+    (busy_timeout) instead of failing halfway; on any error nothing is written.
+
+    A lock held past busy_timeout raises DatabaseBusy, a read-only database PalaceError:
+    both one line, with nothing written (the caller may queue the write and retry)."""
+    if getattr(conn, "read_only", False):
+        raise PalaceError("the review database is read-only: nothing can be saved")
+    try:
+        conn.execute("BEGIN IMMEDIATE")
+    except sqlite3.OperationalError as exc:
+        if "locked" in str(exc) or "busy" in str(exc):
+            raise DatabaseBusy(f"the review database is busy (another palace has held it for "
+                               f"over {BUSY_TIMEOUT_MS // 1000} s); nothing was written") from None
+        if "readonly" in str(exc).replace(" ", "") or "read-only" in str(exc):
+            raise PalaceError("the review database is read-only: nothing can be saved") from None
+        raise
     try:
         yield conn
     except BaseException:

@@ -22,6 +22,10 @@ NOOP, UP, DOWN = 0, 2, 3  # Pong's env actions (UP is "RIGHT", DOWN is "LEFT" in
 NATIVE_FPS = 60  # the Atari 2600 draws 60 frames a second
 PLAYER_Y_RAM = 51  # RAM byte with the right (our) paddle's vertical position; smaller is higher
 BUFFER_FILE = "my-pong-buffer.pth"
+# The saved buffer of the learner's own games keeps the newest this many transitions: each game
+# is appended, and past the capacity the oldest are overwritten (a circular buffer, as the
+# Plumb Line's card says).
+BUFFER_CAPACITY = 10_000
 
 
 class ActionHold:
@@ -142,6 +146,8 @@ class PongSession:
         self._rng = np.random.default_rng(seed)
         self.record = record and mode == "play"
         self.replay_buffer = None
+        self._stored = self._saved = 0  # transitions remembered / already appended to the file
+        self.saved_total = 0  # transitions in the saved file after the last save
         self.games = 0  # games started, restarts included
         self.reset()
 
@@ -230,21 +236,42 @@ class PongSession:
         if self.replay_buffer is None:
             from dqn.replay import ReplayBuffer
 
-            self.replay_buffer = ReplayBuffer(10_000, (4, 84, 84), 32, map_env2model=map_env2model)
+            self.replay_buffer = ReplayBuffer(BUFFER_CAPACITY, (4, 84, 84), 32,
+                                              map_env2model=map_env2model)
         from dqn.replay import Experience
 
         # The action of a transition: the one held for most of its frames.
         action = self._window_actions.most_common(1)[0][0] if self._window_actions else NOOP
         self.replay_buffer.store(Experience(state, action, self._window_reward, next_state, terminated))
+        self._stored += 1
         self._window_actions.clear()
         self._window_reward = 0.0
 
     def save_buffer(self, folder: Path) -> Path | None:
-        """Add this game's transitions to the saved buffer of the learner's own play."""
-        if self.replay_buffer is None or len(self.replay_buffer) == 0:
+        """Append this session's new transitions to the saved buffer of the learner's own play
+        (up to BUFFER_CAPACITY, the oldest overwritten past it); `saved_total` is its length.
+
+        A saved file that cannot be read is left as it is (ReplayFileError), never replaced."""
+        new = self._stored - self._saved
+        if self.replay_buffer is None or new <= 0:
             return None
+        from dqn.replay import Experience, ReplayBuffer
+
         path = Path(folder) / BUFFER_FILE
-        self.replay_buffer.save(path)
+        mine = self.replay_buffer
+        if path.exists():
+            saved = ReplayBuffer.from_file(path, map_env2model=map_env2model)
+            if saved.size != BUFFER_CAPACITY or saved.state_shape != mine.state_shape:
+                older = saved  # another capacity: keep its newest transitions, in order
+                saved = ReplayBuffer(BUFFER_CAPACITY, mine.state_shape, 32,
+                                     map_env2model=map_env2model)
+                _append(saved, older, len(older), Experience)
+        else:
+            saved = ReplayBuffer(BUFFER_CAPACITY, mine.state_shape, 32, map_env2model=map_env2model)
+        _append(saved, mine, min(new, len(mine)), Experience)
+        saved.save(path)
+        self._saved = self._stored
+        self.saved_total = len(saved)
         return path
 
     def player_paddle_y(self) -> int:
@@ -253,6 +280,15 @@ class PongSession:
 
     def close(self) -> None:
         self.env.close()
+
+
+def _append(target: Any, source: Any, newest: int, experience: Any) -> None:
+    """Store the `newest` transitions of a circular ReplayBuffer into `target`, oldest first."""
+    for back in range(newest, 0, -1):
+        slot = (source.pos - back) % source.size
+        target.store(experience(source.states[slot], int(source.actions[slot]),
+                                float(source.rewards[slot]), source.next_states[slot],
+                                bool(source.done[slot])))
 
 
 def _untrained_network() -> Any:

@@ -244,7 +244,7 @@ class PlayScreen(Screen):
             except Exception as exc:  # the game is over either way; say why nothing was kept
                 self.notify(f"Your game was not saved: {_one_line(exc)}", severity="warning")
         if saved is not None:
-            self.app.notify(f"Your play is experience now: {len(self.session.replay_buffer)} "
+            self.app.notify(f"Your play is experience now: {self.session.saved_total} "
                             "transitions in your replay buffer (see the Plumb Line).", title="Pong")
         self.dismiss()
 

@@ -146,7 +146,7 @@ async def test_a_second_run_overtakes_the_first(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-compass.second")
         seconds = panel.query_one("#param-seconds", Input)
-        seconds.value = "1.0"
+        seconds.value = "3.0"  # cannot end before the second Run, even on a busy machine
         await pilot.pause()
         panel.run()
         await pilot.pause()
@@ -159,7 +159,7 @@ async def test_a_second_run_overtakes_the_first(app):
             if panel.state == "done":
                 break
         assert panel.state == "done"
-        await pilot.pause(1.2)  # the first run's thread has ended by now
+        await pilot.pause(3.2)  # the first run's thread has ended by now
         assert panel.runs_finished == 1
         assert [m.source for m in panel.query(Markdown)] == ["slept 0.0 s"]
 
@@ -189,3 +189,115 @@ async def test_a_picture_is_as_tall_as_its_width_allows(app):
         view = panel.query_one(FrameView)
         cols, rows = view.image_cells
         assert view.size.height == rows == 20 and cols == 40  # 8×8 px grown to max_rows
+
+
+async def test_escape_in_a_value_box_leaves_the_box_and_keeps_the_card_and_results(app):
+    async with app.run_test(size=(80, 24)) as pilot:
+        panel = await open_card(app, pilot, "drawing-table.first")
+        await pilot.press("d")
+        await finish(app, pilot)
+        episodes = panel.query_one("#param-episodes", Input)
+        episodes.focus()
+        await pilot.pause()
+        await pilot.press("escape")
+        await pilot.pause()
+        assert app.screen.card_id == "drawing-table.first"
+        assert app.focused is not episodes
+        assert panel.query_one("#demo-results").children, "the results are still there"
+        await pilot.press("escape")  # out of the box, Escape goes back to the room as before
+        await pilot.pause()
+        assert not hasattr(app.screen, "card_id")
+
+
+async def test_keys_typed_into_a_value_box_stay_in_the_box(app):
+    async with app.run_test(size=(80, 24)) as pilot:
+        panel = await open_card(app, pilot, "drawing-table.first")
+        shape = panel.query_one("#param-shape", Input)
+        shape.value = ""
+        shape.focus()
+        await pilot.pause()
+        await pilot.press("d", "n", "b", "r", "s", "x", "e")
+        await pilot.pause()
+        assert shape.value == "dnbrsxe"
+        assert app.screen.card_id == "drawing-table.first"  # n and b did not walk away
+        assert panel.runs_finished == 0 and panel.state != "running"  # d did not run it
+
+
+async def test_a_bad_value_is_said_once_and_the_old_results_go(app):
+    async with app.run_test(size=(80, 24)) as pilot:
+        panel = await open_card(app, pilot, "drawing-table.first")
+        await pilot.press("d")
+        await finish(app, pilot)
+        assert panel.query_one("#demo-results").children
+        panel.query_one("#param-episodes", Input).value = "5000"
+        await pilot.pause()
+        panel.run()
+        await finish(app, pilot)
+        assert panel.state == "error"
+        shown = [str(w.render()) for w in panel.query("#demo-error, .param-error")
+                 if w.display and str(w.render())]
+        assert len(shown) == 1 and "episodes" in shown[0] and "out of range" in shown[0]
+        assert not panel.query_one("#demo-error").has_class("shown")
+        assert not panel.query_one("#demo-results").children, "no old plot under the error"
+
+
+async def test_a_boolean_parameter_is_a_switch(app):
+    async with app.run_test(size=(80, 24)) as pilot:
+        panel = await open_card(app, pilot, "drawing-compass.second")
+        switch = panel.query_one("#param-fail", Switch)
+        assert switch.value is False and not panel.query("Input#param-fail")
+        panel.query_one("#param-seconds", Input).value = "0"
+        switch.focus()
+        await pilot.press("enter")  # a switch toggles with Enter / space
+        await pilot.pause()
+        assert switch.value is True
+        panel.run()
+        await finish(app, pilot)
+        assert "ValueError: asked to fail" in panel.last_error
+
+
+async def test_reset_puts_every_value_back_to_its_default(app):
+    async with app.run_test(size=(80, 24)) as pilot:
+        panel = await open_card(app, pilot, "drawing-table.first")
+        panel.query_one("#param-episodes", Input).value = "3"
+        panel.query_one("#param-decay", Input).value = "7"  # invalid, flagged inline
+        await pilot.pause()
+        assert panel.query_one("#param-decay", Input).has_class("-invalid")
+        await pilot.press("x")
+        await pilot.pause()
+        assert [i.value for i in panel.query(Input)] == ["10", "0.9", "curve"]
+        assert not panel.query_one("#param-decay", Input).has_class("-invalid")
+        assert str(panel.query_one("#error-decay").render()) == ""
+
+
+def test_the_command_line_names_the_room_number_and_the_changed_values():
+    from palace.demos.base import get_demo
+    from palace.widgets.demo_panel import command_line
+
+    skip = get_demo("palace.demos.drawing_table:skip_frames")
+    raw = {p.name: str(p.default) for p in skip.params}
+    assert command_line(skip.ref, skip.params, raw) == "palace demo 1 skip_frames"
+    raw[skip.params[0].name] = "6"
+    assert command_line(skip.ref, skip.params, raw) == f"palace demo 1 skip_frames {skip.params[0].name}=6"
+    # A demo outside the rooms (these tests' own) has no command line.
+    assert command_line("test_app_support:epsilon_demo", (), {}) is None
+
+
+async def test_the_command_line_is_shown_under_a_real_result(tmp_path):
+    from palace.content import load_palace
+
+    app = PalaceApp(load_palace())
+    async with app.run_test(size=(100, 32)) as pilot:
+        app.open_card("drawing-table.hopscotch")
+        await finish(app, pilot)
+        panel = app.screen.query_one(DemoPanel)
+        skip = panel.query_one("#param-skip", Input)
+        skip.value = "6"
+        await pilot.pause()
+        panel.run()
+        await finish(app, pilot)
+        assert panel.state == "done"
+        line = str(panel.query_one("#demo-command").render())
+        assert line.endswith("palace demo 1 skip_frames skip=6")
+        results, command = panel.query_one("#demo-results"), panel.query_one("#demo-command")
+        assert command.region.y >= results.region.bottom

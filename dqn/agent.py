@@ -413,6 +413,19 @@ class AgentDQN:
         return returns
 
     # ---- resume ----
+    def rng_state(self) -> list[Any]:
+        """The ε coin's generator state as plain values (lists, ints: weights_only-safe)."""
+        version, internal, gauss = self._rng.getstate()
+        return [version, list(internal), gauss]
+
+    def load_rng_state(self, state: list[Any], env: gym.Env | None = None) -> None:
+        """Restore `rng_state()`. `env`, whose own streams the caller restores, is marked as
+        already seeded: the agent must not reseed it at its next reset."""
+        version, internal, gauss = state
+        self._rng.setstate((int(version), tuple(int(x) for x in internal), gauss))
+        if env is not None:
+            self._seeded_envs.add(env)
+
     def state_dict(self) -> dict[str, Any]:
         """Networks, optimizer, counters and ε: all a trainer needs to resume (tensors + plain values).
 

@@ -98,22 +98,19 @@ Event = StepEvent | EpisodeEvent | FillEvent | SaveEvent | EvalEvent
 
 def _rng_states(agent: AgentDQN, env: gym.Env) -> dict[str, Any]:
     # Plain values only (ints, lists, dicts): weights_only loading accepts them.
-    version, internal, gauss = agent._rng.getstate()
     return {
-        "agent": [version, list(internal), gauss],
+        "agent": agent.rng_state(),
         "env": env.unwrapped.np_random.bit_generator.state,
         "action_space": env.action_space.np_random.bit_generator.state,
     }
 
 
 def _restore_rng_states(agent: AgentDQN, env: gym.Env, states: dict[str, Any]) -> None:
-    version, internal, gauss = states["agent"]
-    agent._rng.setstate((version, tuple(internal), gauss))
     env.unwrapped.np_random.bit_generator.state = states["env"]
     env.action_space.np_random.bit_generator.state = states["action_space"]
     # The env's random stream is already where the stopped run left it: the agent must not
     # reseed it at its first reset (it seeds every env it has not seen before).
-    agent._seeded_envs.add(env)
+    agent.load_rng_state(states["agent"], env)
 
 
 @dataclass
@@ -348,7 +345,11 @@ def resume_session(run_dir: str | os.PathLike[str], config: Config | None = None
     session.wall_offset = float(wall) if isinstance(wall, int | float) and math.isfinite(wall) \
         and wall >= 0 else None
     if extra.get("rng"):
-        _restore_rng_states(session.agent, session.env, extra["rng"])
+        try:
+            _restore_rng_states(session.agent, session.env, extra["rng"])
+        except (TypeError, ValueError, KeyError, IndexError, OverflowError):
+            session.close()
+            raise CheckpointError(f"{path}: its saved random states are damaged") from None
     replay_file = extra.get("replay_file")
     if replay_file:
         kind = type(session.replay_buffer)

@@ -218,3 +218,16 @@ def test_metrics_log_drops_rows_the_resumed_checkpoint_never_saw(tmp_path):
     assert metrics["total_reward"].tolist() == [1.0, 2.0, 3.0, 9.0]
     assert metrics["wall_time"].tolist() == [1.0, 2.0, 3.0, 5.0]  # time goes on from 3 s
     assert metrics["mean_loss"][-1] == 0.25
+
+
+def test_help_lists_every_hyperparameter_with_its_help(capsys):
+    from dqn.config import Config
+    from palace.cli import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["train", "--help"])
+    assert stop.value.code == 0
+    out = capsys.readouterr().out
+    for key, text in Config.help_lines():
+        assert f"  {key} " in out, key
+        assert " ".join(text.split()[:3]) in " ".join(out.split()), key

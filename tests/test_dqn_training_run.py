@@ -116,10 +116,10 @@ def test_evaluation_draws_nothing_from_the_training_streams(one_torch_thread):
     config = get_preset("cartpole")
     env = make_env(config)
     agent = AgentDQN.from_env(config, env, "cpu")
-    before = agent._rng.getstate()
+    before = agent.rng_state()
     result = evaluate(agent, env, episodes=2, epsilon=0.3, seed=5)
     assert len(result.returns) == 2
-    assert agent._rng.getstate() == before
+    assert agent.rng_state() == before
     env.close()
 
 

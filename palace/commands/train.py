@@ -58,8 +58,7 @@ def _hyperparameters() -> str:
 
     from dqn.config import Config
 
-    lines = ["hyperparameters (--set KEY=VALUE; defaults: palace train --preset NAME shows "
-             "none, see dqn/config.py):"]
+    lines = ["hyperparameters (--set KEY=VALUE; each preset's values are in dqn/config.py):"]
     for key, text in Config.help_lines():
         lines.append(textwrap.fill(text, width=96, initial_indent=f"  {key:<24}",
                                    subsequent_indent=" " * 26))

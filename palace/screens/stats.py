@@ -16,7 +16,7 @@ from textual.widgets import Footer, Header, Static
 from textual_plotext import PlotextPlot
 
 from palace.review import scheduler as sched
-from palace.review.stats import HEAT, Stats, bar, heat_level, heatmap_grid
+from palace.review.stats import HEAT, HEATMAP_WEEKS, Stats, bar, heat_level, heatmap_grid
 
 HEAT_STYLES = ["", "green4", "green3", "green1", "bold bright_green"]
 
@@ -52,8 +52,9 @@ def summary_text(stats: Stats) -> Text:
 
 
 def mastery_table(stats: Stats) -> Table:
-    table = Table(title="Mastery per room (mean recall probability now)", title_justify="left",
-                  box=None, show_header=False, padding=(0, 1))
+    # The title is a line of its own (show_stats puts it above): as a table title it would wrap
+    # to the narrow table's width.
+    table = Table(box=None, show_header=False, padding=(0, 1))
     for room_id, value in stats.mastery.items():
         name = stats.room_names.get(room_id, room_id)
         if value is None:
@@ -76,7 +77,9 @@ def leeches_text(stats: Stats) -> Text:
 class ForecastPlot(PlotextPlot):
     """Prompts due per day for the next 14 days, as a terminal bar chart."""
 
-    DEFAULT_CSS = "ForecastPlot { height: 12; width: 1fr; }"
+    # A fixed height: a plot sized by its content grows each time it is laid out again (it
+    # grew by ~20 rows on every scroll key).
+    DEFAULT_CSS = "ForecastPlot { height: 12; min-height: 12; max-height: 12; width: 1fr; }"
 
     def show(self, stats: Stats) -> None:
         plt = self.plt
@@ -97,20 +100,21 @@ class StatsScreen(Screen):
     DEFAULT_CSS = """
     StatsScreen #stats-body { padding: 0 1; height: 1fr; }
     StatsScreen .stats-part { height: auto; margin-bottom: 1; }
+    StatsScreen #stats-plot { height: 12; margin-bottom: 1; }
     """
     BINDINGS = [Binding("escape", "app.pop_screen", "Back"), Binding("q", "app.pop_screen", "Back",
                                                                       show=False)]
 
-    def __init__(self, weeks: int = 20) -> None:
+    def __init__(self, weeks: int = HEATMAP_WEEKS) -> None:
         super().__init__()
-        self.weeks = weeks  # 20 weeks of calendar fit an 80-column terminal
+        self.weeks = weeks  # the same calendar as `palace stats` (one column per week)
         self.stats: Stats | None = None
 
     def compose(self) -> ComposeResult:
         yield Header()
         with VerticalScroll(id="stats-body"):
             yield Static("Counting reviews…", id="stats-summary", classes="stats-part")
-            yield ForecastPlot(id="stats-plot", classes="stats-part")
+            yield ForecastPlot(id="stats-plot")
             yield Static("", id="stats-heatmap", classes="stats-part")
             yield Static("", id="stats-mastery", classes="stats-part")
             yield Static("", id="stats-leeches", classes="stats-part")
@@ -145,5 +149,7 @@ class StatsScreen(Screen):
         self.query_one("#stats-summary", Static).update(summary_text(stats))
         self.query_one("#stats-plot", ForecastPlot).show(stats)
         self.query_one("#stats-heatmap", Static).update(heatmap_text(stats, self.weeks))
-        self.query_one("#stats-mastery", Static).update(Group(mastery_table(stats)))
+        self.query_one("#stats-mastery", Static).update(Group(
+            Text("Mastery per room (mean recall probability now)", style="bold"),
+            mastery_table(stats)))
         self.query_one("#stats-leeches", Static).update(leeches_text(stats))

@@ -29,10 +29,10 @@ def _expand(text: str | os.PathLike[str], where: str) -> Path:
     raw = os.fspath(text)
     if not str(raw).strip():
         raise PalaceError(f"{where}: an empty path; give a folder (or leave the option out)")
-    path = Path(raw).expanduser()
-    if str(path).startswith("~"):  # expanduser leaves "~nouser/x" as it is
+    expanded = os.path.expanduser(raw)  # (Path.expanduser raises on "~nouser/x")
+    if str(expanded).startswith("~"):
         raise PalaceError(f"{where} {raw}: no such user's home folder")
-    return path
+    return Path(expanded)
 
 
 def set_data_dir(path: str | os.PathLike[str] | None) -> None:

@@ -48,8 +48,10 @@ def rooms() -> list[tuple[int, str, str]]:
 
 
 def find_room(text: str) -> tuple[int, str, str]:
+    """A room by number (1), id (drawing-table) or id as Python spells it (drawing_table)."""
+    spelled = text.strip().lower().replace("_", "-")
     for room in rooms():
-        if text in (str(room[0]), room[1]):
+        if text in (str(room[0]), room[1]) or spelled in (str(room[0]), room[1]):
             return room
     known = ", ".join(f"{n} {room_id}" for n, room_id, _ in rooms())
     raise PalaceError(f"unknown room {text!r}; rooms: {known}")

@@ -3,17 +3,32 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 HELP = "review what is due today (spaced repetition), then new prompts up to the daily limit"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scope", nargs="?", metavar="ROOM_OR_CARD",
-                        help="only this room's or card's prompts (an id such as 'stone')")
+                        help="only this room's or card's prompts: a room id or number "
+                             "('stone', 'drawing_table', '4') or a card id")
     parser.add_argument("--new-limit", type=int, metavar="N",
                         help="new prompts per day (saved for next time; default 15)")
     parser.add_argument("--retention", type=float, metavar="R",
                         help="desired retention for scheduling, 0.70–0.99 (saved; default 0.9)")
+
+
+def review_scope(palace: Any, text: str) -> str:
+    """A room's number (1) or an id as typed (drawing_table, Drawing-Table.hopscotch) → its id."""
+    text = text.strip()
+    if text.isdigit():
+        for room in palace.rooms:
+            if room.number == int(text):
+                return room.id
+    ids = {room.id for room in palace.rooms} | {c.id for c in palace.cards()} | {
+        p.id for p in palace.prompts()}
+    spelled = text.lower().replace("_", "-")
+    return text if text in ids or spelled not in ids else spelled
 
 
 def run(args: argparse.Namespace) -> int:
@@ -30,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
         if args.retention is not None:
             scheduler.set_desired_retention(conn, args.retention)
         if args.scope:
+            args.scope = review_scope(palace, args.scope)
             scope_prompts(palace, args.scope)  # an unknown id is a one-line error
     finally:
         conn.close()

@@ -54,6 +54,8 @@ class RoomScreen(Screen):
                 for i, card in enumerate(room.cards, 1)
             ]
             yield OptionList(*options, id="objects")
+            # For the command line: `palace review CARD`, `palace demo ROOM NAME`
+            yield Static("", id="object-ids")
             yield Static(escape(self._route_hint()), id="route-hint")
         yield Footer()
 
@@ -70,6 +72,10 @@ class RoomScreen(Screen):
         objects.focus()
         if objects.option_count:
             objects.highlighted = 0
+
+    def on_option_list_option_highlighted(self, event: OptionList.OptionHighlighted) -> None:
+        self.query_one("#object-ids", Static).update(escape(object_ids_line(
+            self.app.palace.card(event.option.id), self.room.number)))
 
     def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
         event.stop()
@@ -92,6 +98,15 @@ class RoomScreen(Screen):
 
     def action_quiz(self) -> None:
         self.app.open_review(scope=self.room_id)
+
+
+def object_ids_line(card: Any, room_number: int) -> str:
+    """'card drawing-table.hopscotch · demo skip_frames (palace demo 1 skip_frames)'."""
+    line = f"card {card.id}"
+    if card.demo:
+        name = card.demo.partition(":")[2]
+        line += f" · demo: palace demo {room_number} {name}"
+    return line
 
     def action_back(self) -> None:
         self.app.pop_screen()

@@ -81,6 +81,10 @@ def check_content(root: Path) -> Report:
         checker.check_palace_file()
         checker.check_rooms(palace)
     checker.check_major()
+    if (root / "workshop").is_dir():  # the Workshop's exercises: palace/workshop/validate.py
+        from palace.workshop.validate import check_workshop
+
+        check_workshop(root, palace, issues)
     unique = {(i.path, i.line, i.message): i for i in issues}
     ordered = sorted(unique.values(), key=lambda i: (i.path, i.line))
     cards = sum(len(r.cards) for r in palace.rooms) if palace else 0

@@ -17,5 +17,6 @@ COMMANDS: list[tuple[str, str]] = [
     ("export", "export"),
     ("import", "import_history"),
     ("export-anki", "export_anki"),
+    ("workshop", "workshop"),
     ("serve", "serve"),
 ]

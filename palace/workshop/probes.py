@@ -1,0 +1,142 @@
+"""Level 2: probe environments, tiny MDPs whose right Q-values are known in closed form.
+
+A real `AgentDQN` (a small MLP, the real training loop, the real replay buffer) trains on each
+probe for a few hundred steps with the learner's function plugged in; its Q-values must then
+come within `TOLERANCE` of the known ones. Each probe isolates one part of the update (after
+Andy Jones, "Debugging RL, Without the Agonizing Pain", 2021):
+
+1. constant reward: one state, one action, reward 1, then the end: Q = 1 (the loss and the
+   optimizer can fit a constant; a missing done mask gives 1/(1 − γ));
+2. observation-dependent reward: state ±1, reward = state, one step: Q(s) = s (the network
+   sees its input);
+3. one-step delay: two steps, reward 1 at the end only: Q(first) = γ, Q(second) = 1
+   (bootstrapping from the target works);
+4. discounting: three steps, reward 1 at the end: Q = γ², γ, 1;
+5. action-dependent reward: one state, action 1 pays +1, action 0 pays −1: Q = (−1, +1)
+   (ŷ reads the action taken, and exploration tries both).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+GAMMA = 0.9
+TOLERANCE = 0.15
+STEPS = 300  # ~260 updates: a few seconds per probe on a busy 2-core CPU
+
+
+class ProbeEnv(gym.Env):
+    """A chain of `length` steps; observation = a float per step, reward at the last one."""
+
+    def __init__(self, length: int = 1, n_actions: int = 1, random_sign: bool = False,
+                 action_reward: bool = False) -> None:
+        self.length, self.random_sign, self.action_reward = length, random_sign, action_reward
+        self.observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.action_space = gym.spaces.Discrete(n_actions)
+        self.t, self.sign = 0, 1.0
+
+    def _obs(self) -> np.ndarray:
+        if self.random_sign:
+            return np.array([self.sign], dtype=np.float32)
+        return np.array([self.t / max(self.length - 1, 1)], dtype=np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.t = 0
+        self.sign = float(self.np_random.choice((-1.0, 1.0)))
+        return self._obs(), {}
+
+    def step(self, action: int):
+        self.t += 1
+        done = self.t >= self.length
+        reward = 0.0
+        if done:
+            reward = self.sign if self.random_sign else 1.0
+            if self.action_reward:
+                reward = 1.0 if int(action) == 1 else -1.0
+        obs = self._obs() if not done else np.zeros(1, dtype=np.float32)
+        return obs, reward, done, False, {}
+
+
+@dataclass(frozen=True)
+class Probe:
+    name: str
+    make: Any  # () -> ProbeEnv
+    n_actions: int
+    # (observation, action, known Q)
+    expect: tuple[tuple[float, int, float], ...]
+
+
+PROBES = (
+    Probe("constant reward: Q = 1", lambda: ProbeEnv(1), 1, ((0.0, 0, 1.0),)),
+    Probe("reward = observation: Q(±1) = ±1", lambda: ProbeEnv(1, random_sign=True), 1,
+          ((-1.0, 0, -1.0), (1.0, 0, 1.0))),
+    Probe("one-step delay: Q = γ, then 1", lambda: ProbeEnv(2), 1, ((0.0, 0, GAMMA), (1.0, 0, 1.0))),
+    Probe("discounting over 3 steps: Q = γ², γ, 1", lambda: ProbeEnv(3), 1,
+          ((0.0, 0, GAMMA ** 2), (0.5, 0, GAMMA), (1.0, 0, 1.0))),
+    Probe("action-dependent reward: Q = (−1, +1)", lambda: ProbeEnv(1, n_actions=2, action_reward=True), 2,
+          ((0.0, 0, -1.0), (0.0, 1, 1.0))),
+)
+
+
+def probe_config(steps: int, **overrides: Any):
+    from dqn.config import get_preset
+
+    values = dict(mlp_hidden="32,32", buffer_size="2000", batch_size="32", learning_starts="40",
+                  train_frequency="1", gamma=str(GAMMA), learning_rate="0.01", loss="mse",
+                  max_grad_norm="10", target_update_interval="20", epsilon_start="1.0",
+                  epsilon_min="0.2", epsilon_decay_steps=str(steps // 2), total_steps=str(steps),
+                  seed="0", torch_threads="1")
+    values.update({k: str(v) for k, v in overrides.items()})
+    return get_preset("cartpole").with_overrides(values)
+
+
+def run_probe(probe: Probe, steps: int = STEPS, **overrides: Any) -> tuple[bool, str]:
+    """Train on one probe; (passed, one line with the worst Q-value)."""
+    from dqn.agent import AgentDQN
+    from dqn.replay import build_replay_buffer
+
+    torch.manual_seed(0)
+    np.random.seed(0)
+    config = probe_config(steps, **overrides)
+    env = probe.make()
+    agent = AgentDQN(config, (1,), probe.n_actions, device="cpu")
+    buffer = build_replay_buffer(config, (1,))
+    for _ in agent.train(env, buffer, steps=steps):
+        pass
+    worst, worst_line = 0.0, ""
+    for obs, action, want in probe.expect:
+        q = agent.q_values(np.array([obs], dtype=np.float32))
+        got = float(q[action])
+        if not np.isfinite(got):
+            return False, f"Q(s={obs:g}, a={action}) is {got}: the values blew up"
+        error = abs(got - want)
+        if error >= worst:
+            worst, worst_line = error, f"Q(s={obs:g}, a={action}) = {got:.3f}, known {want:.3f}"
+    if worst > TOLERANCE:
+        return False, f"{worst_line} after {steps} steps (tolerance {TOLERANCE})"
+    return True, f"{worst_line} (within {TOLERANCE})"
+
+
+def run_level2(overrides: dict[str, Any] | None = None) -> Iterator[Any]:
+    """One CaseResult per probe, with whatever function the child has plugged into dqn."""
+    from palace.workshop.level1 import CaseResult, where_raised
+
+    for probe in PROBES:
+        started = time.perf_counter()
+        try:
+            ok, line = run_probe(probe, **(overrides or {}))
+        except Exception as exc:  # noqa: BLE001 - the learner's code runs inside the agent
+            message = (str(exc).splitlines() or [""])[0][:160]
+            ok, line = False, f"training raised {type(exc).__name__}: {message}{where_raised(exc, _LEARNER[0])}"
+        yield CaseResult(2, f"{probe.name} ({time.perf_counter() - started:.1f} s)", ok, "" if ok else line)
+
+
+_LEARNER: list[str | None] = [None]  # the learner's file, for line numbers in tracebacks

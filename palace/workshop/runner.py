@@ -1,0 +1,155 @@
+"""Runs a check in a child process with a time and a memory limit, and streams its results.
+
+    report = run_check(exercise, path, levels=(1, 2), on_event=print_it)
+
+The learner's file is the learner's own code, run on request, and only in the child
+(`python -m palace.workshop.child`): an infinite loop, a crash or a huge allocation ends that
+check with a clear message and this process keeps running. The child starts in a fresh temp
+folder, with PALACE_HOME pointing at another temp folder (so the palace's data is not where
+it looks), a limit on its address space and on its CPU time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from palace.workshop.model import Exercise
+
+MEMORY_LIMIT = 6 << 30  # bytes of address space: torch alone maps ~2 GiB
+TIME_LIMITS = {1: 90.0, 2: 150.0, 3: 400.0}  # seconds per level, generous for a busy machine
+
+
+@dataclass
+class CheckReport:
+    exercise_id: str
+    levels: tuple[int, ...]
+    cases: list[dict[str, Any]] = field(default_factory=list)
+    curves: list[dict[str, Any]] = field(default_factory=list)
+    levels_started: list[int] = field(default_factory=list)
+    error: str | None = None
+    seconds: float = 0.0
+
+    @property
+    def passed(self) -> bool:
+        return (self.error is None and bool(self.cases) and all(c["ok"] for c in self.cases)
+                and set(self.levels) <= set(self.levels_started))
+
+    def level_passed(self, level: int) -> bool:
+        cases = [c for c in self.cases if c["level"] == level]
+        return self.error is None and bool(cases) and all(c["ok"] for c in cases)
+
+    def levels_passed(self) -> list[int]:
+        return [n for n in self.levels if self.level_passed(n)]
+
+    def failures(self) -> list[dict[str, Any]]:
+        return [c for c in self.cases if not c["ok"]]
+
+
+def _limits() -> None:  # runs in the child between fork and exec
+    import resource
+
+    os.setsid()
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+
+
+def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None = None,
+              on_event: Callable[[dict[str, Any]], None] | None = None,
+              timeout: float | None = None) -> CheckReport:
+    """Check the file at `path` (a learner's file, or '-' for the healthy CartPole run)."""
+    levels = tuple(exercise.levels if levels is None else levels)
+    report = CheckReport(exercise.id, levels)
+    limit = timeout if timeout is not None else sum(TIME_LIMITS[n] for n in levels)
+    workdir = tempfile.mkdtemp(prefix="palace-workshop-")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PALACE_")}
+    env.update(PALACE_HOME=os.path.join(workdir, "home"), PYTHONDONTWRITEBYTECODE="1",
+               OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1", PYTHONPATH=_project_root())
+    file_arg = str(path) if str(path) == "-" else str(Path(path).resolve())
+    command = [sys.executable, "-m", "palace.workshop.child", exercise.id, file_arg,
+               ",".join(str(n) for n in levels)]
+    started = time.perf_counter()
+    stderr = tempfile.TemporaryFile(mode="w+", dir=workdir)
+    timed_out = threading.Event()
+    try:
+        process = subprocess.Popen(command, cwd=workdir, env=env, stdout=subprocess.PIPE,
+                                   stderr=stderr, stdin=subprocess.DEVNULL, text=True,
+                                   preexec_fn=_limits)
+
+        def kill() -> None:
+            timed_out.set()
+            try:
+                os.killpg(process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+        timer = threading.Timer(limit, kill)
+        timer.start()
+        done = False
+        try:
+            assert process.stdout is not None
+            for line in process.stdout:
+                try:
+                    event = json.loads(line)
+                except json.JSONDecodeError:
+                    continue  # the learner printed something: not ours
+                if not isinstance(event, dict) or "type" not in event:
+                    continue
+                kind = event["type"]
+                if kind == "case":
+                    report.cases.append(event)
+                elif kind == "level":
+                    report.levels_started.append(int(event["level"]))
+                elif kind == "curve":
+                    report.curves.append(event)
+                elif kind == "error":
+                    report.error = str(event.get("message", "the check failed"))
+                elif kind == "done":
+                    done = True
+                if on_event is not None:
+                    on_event(event)
+            process.wait()
+        finally:
+            timer.cancel()
+            if process.poll() is None:
+                kill()
+                process.wait()
+        if report.error is None and not done:
+            report.error = _why_stopped(process.returncode, timed_out.is_set(), limit, stderr)
+            if on_event is not None:
+                on_event({"type": "error", "message": report.error})
+    finally:
+        stderr.close()
+        shutil.rmtree(workdir, ignore_errors=True)
+        report.seconds = time.perf_counter() - started
+    return report
+
+
+def _why_stopped(code: int | None, timed_out: bool, limit: float, stderr: Any) -> str:
+    if timed_out:
+        return f"the check was stopped after {limit:.0f} s (an endless loop, or far too slow)"
+    stderr.seek(0)
+    tail = [line.strip() for line in stderr.read().splitlines() if line.strip()]
+    last = tail[-1] if tail else ""
+    if "MemoryError" in last or (code is not None and code < 0 and code == -signal.SIGKILL):
+        return f"the check ran out of memory (limit {MEMORY_LIMIT >> 30} GiB) or was killed"
+    if code is not None and code < 0:
+        return f"the check crashed (signal {-code})"
+    return f"the check stopped early (exit {code}){': ' + last[:200] if last else ''}"
+
+
+def _project_root() -> str:
+    """The folder holding the `palace` and `dqn` packages, for the child's import path."""
+    import palace
+
+    return str(Path(palace.__file__).resolve().parent.parent)

@@ -8,7 +8,7 @@ from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Container, Vertical
-from textual.events import Click
+from textual.events import Click, Resize
 from textual.markup import escape
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Static
@@ -36,6 +36,40 @@ def progress_line(progress: Any | None) -> str:
     return f"due {progress.due} · new {progress.new}\nmastery {mastery}"
 
 
+_DANGLING = {"a", "an", "and", "the", "its", "of", "to", "in", "on", "or", "per", "with", "one"}
+
+
+def fit_text(text: str, width: int, height: int) -> str:
+    """`text` wrapped to `width`, at most `height` lines; a cut ends in "…" at a word break."""
+    import textwrap
+
+    if width <= 0 or height <= 0:
+        return ""
+    lines = textwrap.wrap(" ".join(text.split()), width) or [""]
+    if len(lines) <= height:
+        return "\n".join(lines)
+    kept = lines[:height]
+    words = kept[-1].split(" ")
+    # Room for the ellipsis, and no dangling little word before it ("and its…" → "out…").
+    while len(words) > 1 and (len(" ".join(words).rstrip(" ,;:·—-")) + 1 > width
+                              or words[-1].lower().strip(",;:") in _DANGLING):
+        words = words[:-1]
+    last = " ".join(words).rstrip(" ,;:·—-")[: max(0, width - 1)] + "…"
+    kept[-1] = last
+    return "\n".join(kept)
+
+
+class FittedText(Static):
+    """A paragraph that fits its box: when it cannot, it ends in an ellipsis, never mid-line."""
+
+    def __init__(self, text: str, **kwargs: Any) -> None:
+        super().__init__(escape(text), **kwargs)
+        self.full_text = text
+
+    def on_resize(self, event: Resize) -> None:
+        self.update(escape(fit_text(self.full_text, event.size.width, event.size.height)))
+
+
 class RoomBox(Vertical, can_focus=True):
     """One room on the map: number, name, topic, objects, review progress."""
 
@@ -46,7 +80,7 @@ class RoomBox(Vertical, can_focus=True):
 
     def compose(self) -> ComposeResult:
         count = len(self.room.cards)
-        yield Static(escape(self.room.topic), classes="topic")
+        yield FittedText(self.room.topic, classes="topic")
         yield Static(f"{count} object{'s' if count != 1 else ''}", classes="objects")
         yield Static(progress_line(None), classes="progress")
 

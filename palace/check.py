@@ -292,6 +292,33 @@ class _Checker:
         self.check_text(prompt, at, shown)
         check = getattr(self, f"check_{kind}")
         check(where, card, prompt, at, shown)
+        self.check_grading_fields(where, kind, prompt, at, shown)
+
+    def check_grading_fields(self, where: str, kind: str, prompt: dict, at: Callable,
+                             shown: str) -> None:
+        """traps (any kind but choice/order/peg), accept (cloze) and tolerance (a number's
+        relative tolerance, recall/predict): where they may be, and no trap that is right."""
+        from palace.review.answers import normalise_text
+
+        traps, accept, tolerance = (prompt.get(k) for k in ("traps", "accept", "tolerance"))
+        if accept is not None and kind != "cloze":
+            self.add(shown, at("accept"), f"{where}: accept is for cloze prompts (recall lists "
+                     "its answers)")
+        if traps is not None and kind not in ("recall", "cloze", "predict"):
+            self.add(shown, at("traps"), f"{where}: traps are for recall, cloze and predict "
+                     "prompts (a wrong option is already a trap)")
+        if tolerance is not None and (kind not in ("recall", "predict") or not
+                                      isinstance(tolerance, int | float) or
+                                      not 0 <= tolerance < 0.5):
+            self.add(shown, at("tolerance"), f"{where}: tolerance is a relative tolerance "
+                     "0 <= t < 0.5 for a recall or predict number")
+        right = [a for a in (prompt.get("answers") or []) + [prompt.get("fragment") or ""]
+                 + (accept or []) if isinstance(a, str)]
+        for trap in traps or []:
+            if not isinstance(trap, str) or not trap.strip():
+                self.add(shown, at("traps"), f"{where}: a trap is blank")
+            elif normalise_text(trap) in {normalise_text(a) for a in right}:
+                self.add(shown, at("traps"), f"{where}: trap {trap!r} is also a right answer")
 
     # ------------------------------------------------------------ one method per prompt kind
 

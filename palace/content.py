@@ -80,6 +80,7 @@ class Prompt:
     direction: str = ""
     explain: str = ""
     traps: tuple[str, ...] = ()  # answers this prompt exists to catch: graded wrong by name
+    accept: tuple[str, ...] = ()  # cloze: other writings of the fragment that are also right
     tolerance: float = 0.0  # relative, for a measured or rounded number only (exact if 0)
     line: int = 0
 
@@ -386,7 +387,8 @@ CARD_FIELDS = {"id": (str, True), "object": (str, True), "concept": (str, True),
                "formula": (str, False), "paper_check": (str, False), "code": (list, False),
                "demo": (str, False), "pegs": (list, False), "prompts": (list, False)}
 PROMPT_COMMON = {"id": (str, True), "kind": (str, True), "question": (str, True),
-                 "explain": (str, False), "traps": (list, False), "tolerance": (float, False)}
+                 "explain": (str, False), "traps": (list, False), "tolerance": (float, False),
+                 "accept": (list, False)}
 PROMPT_FIELDS = {  # the fields each kind needs (all required)
     "recall": {"answers": list},
     "choice": {"options": list, "answer": str},

@@ -35,7 +35,7 @@ def test_recall_normalises_case_spacing_punctuation_and_unicode():
     answers = ["Frame skipping"]
     for text in ["frame skipping", "  FRAME   skipping! ", "frame-skipping", "Ｆｒａｍｅ skipping"]:
         assert graders.grade_recall(answers, text).verdict == "right", text
-    assert graders.grade_recall(answers, "frame skiping").verdict == "close"
+    assert graders.grade_recall(answers, "frame skpping").verdict == "close"
     assert graders.grade_recall(answers, "replay buffer").verdict == "wrong"
 
 

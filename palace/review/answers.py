@@ -55,20 +55,31 @@ def normalise_text(text: object) -> str:
 
 
 _FILLER = frozenset({"the", "an", "a", "its", "it", "is", "just", "only", "by", "using",
-                     "called", "to", "of"})
+                     "called", "to", "of", "own", "his", "her", "their", "method", "function"})
+_GREEK = {"ε": "epsilon", "γ": "gamma", "θ": "theta", "δ": "delta", "α": "alpha"}
+_SUFFIXES = ("ing", "ed", "es", "s", "e")
+
+
+def _stem(word: str) -> str:
+    """A crude stem, the same for both sides: chasing/chase, targets/target, plotting/plot."""
+    for suffix in _SUFFIXES:
+        if word.endswith(suffix) and len(word) - len(suffix) >= 3 and not word.endswith("ss"):
+            word = word[: -len(suffix)]
+            break
+    if len(word) > 3 and word[-1] == word[-2]:
+        word = word[:-1]
+    return word
 
 
 def key_words(text: object) -> str:
-    """normalise_text without filler words and plural s: 'the targets' == 'target'; what
-    recall answers are compared by (after the exact normalised text)."""
-    words = []
-    for word in normalise_text(text).split():
-        if word in _FILLER:
-            continue
-        if len(word) > 3 and word.endswith("s") and not word.endswith("ss"):
-            word = word[:-1]
-        words.append(word)
-    return " ".join(words)
+    """normalise_text without filler words, symbols and word endings: 'the targets' ==
+    'target', 'chase its own tail' == 'chasing its tail', 'ε-greedy' == 'epsilon greedy';
+    what recall answers are compared by after the exact normalised text."""
+    text = normalise_text(text)
+    for letter, name in _GREEK.items():
+        text = text.replace(letter, f" {name} ")
+    words = [w for w in re.findall(r"\w+", text) if w not in _FILLER]
+    return " ".join(_stem(w) for w in words)
 
 
 def spelling_slip(given: str, expected: str) -> bool:

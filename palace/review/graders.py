@@ -34,7 +34,7 @@ from palace.review.answers import (  # noqa: F401 - re-exported: graders.clean e
     similarity,
     spelling_slip,
 )
-from palace.review.numbers import read_number
+from palace.review.numbers import Number, numbers_in, read_number
 
 # A near miss must not preselect a passing rating: wrong and close ⇒ Again, right ⇒ Good.
 SUGGESTED_RATING: dict[str, int] = {"wrong": 1, "close": 1, "right": 3}
@@ -83,16 +83,50 @@ def _is_trap(given: str, traps: Sequence[str]) -> bool:
     return False
 
 
+def _same(a: float, b: float, tolerance: float) -> bool:
+    return compare_numbers(a, b, tolerance) == "right"
+
+
 def _numbers_match(given: str, answer: str, tolerance: float) -> bool | None:
-    """None when either side is not a number; else whether they are the same number. An
-    expected '79 %' also takes '79' (a percentage without its sign) and '0.79'."""
+    """None when the answer is not a number (or the typed text holds none); else whether they
+    are the same number. An expected '79 %' also takes '79' (a percentage without its sign)
+    and '0.79'; 'every 65 episodes' is 65; '7,056 and 28,224' needs both, in order."""
     typed, expected = read_number(clean(given)), read_number(clean(answer))
-    if typed is None or expected is None:
-        return None
+    if expected is None:
+        wanted = numbers_in(clean(answer))
+        if wanted is None or len(wanted) < 2:
+            return None
+        got = numbers_in(clean(given))
+        if got is None:
+            return None if not re.search(r"\d", given) else False
+        return len(got) == len(wanted) and all(_same(g, w, tolerance)
+                                               for g, w in zip(got, wanted, strict=True))
+    if typed is None:
+        lone = numbers_in(clean(given))
+        if lone is None:
+            return None if not re.search(r"\d", given) else False
+        if len(lone) != 1:
+            return False
+        typed = Number(lone[0])
     candidates = [typed.value]
     if expected.percent and not typed.percent:
         candidates.append(typed.value / 100)
-    return any(compare_numbers(v, expected.value, tolerance) == "right" for v in candidates)
+    return any(_same(v, expected.value, tolerance) for v in candidates)
+
+
+_NEGATION = re.compile(r"\b(?:not|no|never|isn't|aren't|without|except|rather|instead|nor)\b")
+
+
+def _names(given_key: str, answer_key: str, trap_keys: Sequence[str], given: str) -> bool:
+    """The accepted answer said with a few more words ('computing the Bellman targets' for
+    'the Bellman target', 'off-policy learning'): never with a negation or a trap inside."""
+    words, wanted = given_key.split(), answer_key.split()
+    extra = len(words) - len(wanted)
+    if len(answer_key) < 3 or not 1 <= extra <= 3 or _NEGATION.search(normalise_text(given)):
+        return False
+    if any(trap and f" {trap} " in f" {given_key} " for trap in trap_keys):
+        return False
+    return any(words[i:i + len(wanted)] == wanted for i in range(extra + 1))
 
 
 def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
@@ -103,15 +137,27 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
     if _is_trap(given, traps):
         return Grade("wrong", shown, TRAP_NOTE)
     given_text, given_key = normalise_text(given), key_words(given)
+    trap_keys = [key_words(trap) for trap in traps]
     any_number = False
     for answer in accepted:
         match = _numbers_match(given, answer, tolerance)
         if match:
             return Grade("right", shown, credit=1.0)
-        any_number = any_number or match is not None
-        expected_text = normalise_text(answer)
-        if expected_text and (given_text == expected_text or
-                              (given_key and given_key == key_words(answer))):
+        if match is not None:  # both numbers, not the same: '1' is not '-1' in any spelling
+            any_number = True
+            continue
+        expected_text, expected_key = normalise_text(answer), key_words(answer)
+        if not expected_text:
+            continue
+        if given_text == expected_text or (given_key and given_key == expected_key):
+            return Grade("right", shown, credit=1.0)
+        if not re.search(r"\d", expected_text) and (
+                given_key.replace(" ", "") == expected_key.replace(" ", "") or
+                given_text.replace(" ", "") == expected_text.replace(" ", "")):
+            return Grade("right", shown, credit=1.0)  # 'RMS prop', 'SpaceInvaders'
+    for answer in accepted:
+        if _names(given_key, key_words(answer), trap_keys, given) and \
+                read_number(clean(answer)) is None:
             return Grade("right", shown, credit=1.0)
     if any_number:
         return Grade("wrong", shown, "a different number")
@@ -265,18 +311,23 @@ def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | N
 
 
 def _code(text: str) -> str:
-    """Code compared without whitespace, with one kind of quote."""
-    return "".join(text.split()).replace('"', "'")
+    """Code compared without whitespace, with one kind of quote, `dim=` optional (torch takes
+    `max(1)` as `max(dim=1)`) and a leading '.' optional (the dot is in view before the blank)."""
+    code = "".join(text.split()).replace('"', "'")
+    code = re.sub(r"(?<=[(,])dim=", "", code)
+    return code[1:] if code.startswith(".") else code
 
 
-def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = ()) -> Grade:
-    """The hidden fragment of the live source; whitespace and quote style never count, case
-    does (a near miss in case or spelling is close, a different symbol or number wrong)."""
+def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
+                accept: Sequence[str] = ()) -> Grade:
+    """The hidden fragment of the live source (or one of the prompt's `accept` writings);
+    whitespace and quote style never count, case does (a near miss in case or spelling is
+    close, a different symbol or number wrong)."""
     typed = _code(clean(given))
     expected = _code(fragment)
     if not typed:
         return Grade("wrong", fragment, "no answer")
-    if typed == expected:
+    if typed == expected or any(typed == _code(other) for other in accept):
         return Grade("right", fragment, credit=1.0)
     if any(typed == _code(trap) for trap in traps):
         return Grade("wrong", fragment, TRAP_NOTE)
@@ -352,8 +403,8 @@ def grade_peg(
         if typed.isdigit() and len(typed) < 6 and int(typed) == int(number):
             return Grade("wrong", number, f"{typed} and {number} are different pegs")
         if spelled is not None and not typed.isdigit() and spelled.value == int(number) \
-                and len(number) == 1:
-            return Grade("right", number, credit=1.0)  # 'four' for 4 (one digit: no doubt)
+                and (len(number) == 1 or not number.startswith("0")):
+            return Grade("right", number, credit=1.0)  # 'four' for 4, 'eighty-four' for 84
         return Grade("wrong", number, f"{palace_word} spells {number}")
     shown = palace_word
     words = _peg_words(given)
@@ -418,7 +469,8 @@ def grade(
     if kind == "order":
         return grade_order(list(prompt.items or []), given, shown_order)
     if kind == "cloze":
-        return grade_cloze(prompt.fragment or "", given, traps=traps)
+        return grade_cloze(prompt.fragment or "", given, traps=traps,
+                           accept=tuple(getattr(prompt, "accept", ()) or ()))
     if kind == "predict":
         return grade_predict(expected_value, given, traps=traps, tolerance=tolerance)
     if kind == "peg":

@@ -30,7 +30,7 @@ _SUFFIX = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+))\s*([km])$", re.IGNORECASE)
 _SCI = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+))\s*[x×*·]\s*10\s*(?:\^|\*\*)\s*([-+]?\d+)$")
 _POW = re.compile(r"^10\s*(?:\^|\*\*)\s*([-+]?\d+)$")
 _THOUSANDS = re.compile(r"^[-+]?\d{1,3}(?:[, ]\d{3})+(?:\.\d+)?$")
-_ARITHMETIC = re.compile(r"^[\d.\s+\-*/×x·()]+$")
+_ARITHMETIC = re.compile(r"^[\d.\s+\-*/×x·()^]+$")
 _TRAILING_WORD = re.compile(r"^(.*?\S)\s+[a-z][a-z\-']*$", re.IGNORECASE)
 _PERCENT = re.compile(r"\s*(?:%|percent|per\s*cent|pct)$", re.IGNORECASE)
 
@@ -84,8 +84,14 @@ def _plain(s: str) -> float | None:
     return value if math.isfinite(value) else None
 
 
+def _power(base: float, exponent: float) -> float:
+    if abs(exponent) > 64 or abs(base) > 1e6:
+        raise ValueError("too large a power")  # '9^9^9' must not freeze the screen
+    return base ** exponent
+
+
 _ALLOWED_OPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
-                ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b}
+                ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b, ast.Pow: _power}
 
 
 def _evaluate(node: ast.AST) -> float:
@@ -103,14 +109,15 @@ def _evaluate(node: ast.AST) -> float:
 
 def arithmetic(text: str) -> float | None:
     """'210x160x3', '64 × 7 × 7', '10000 / 156', '1 - 0.21': numbers and + - * / only."""
-    if not _ARITHMETIC.match(text) or not re.search(r"\d\s*[+\-*/×x·]\s*[\d(.]", text):
+    if not _ARITHMETIC.match(text) or not re.search(r"\d\s*[+\-*/×x·^]\s*[\d(.]", text):
         return None
-    expression = re.sub(r"[×x·]", "*", text)
-    if "**" in expression:
+    expression = re.sub(r"[×x·]", "*", text).replace("^", "**")
+    if "***" in expression or len(expression) > MAX_NUMBER_CHARS:
         return None
     try:
         value = _evaluate(ast.parse(expression, mode="eval"))
-    except (SyntaxError, ValueError, ZeroDivisionError, OverflowError, RecursionError):
+    except (SyntaxError, ValueError, TypeError, ZeroDivisionError, OverflowError,
+            RecursionError, MemoryError):
         return None
     return value if math.isfinite(value) else None
 
@@ -164,3 +171,28 @@ def read_number(text: str) -> Number | None:
         if not percent and (pm := _PERCENT.search(s)):
             s, percent = s[: pm.start()].strip(), True
     return None
+
+
+# One number inside a short phrase: 'every 65 episodes', 'a batch of 32', 'env action 3',
+# '3 (LEFT)'. Not when a negation or a second number is there ('not 32', '64 or 65').
+_NUMBER_TOKEN = re.compile(r"(?<![\w.])[-+−]?\d[\d,]*(?:\.\d+)?(?:\s*%)?(?![\w.])")
+_NEGATION = re.compile(r"\b(?:not|no|never|isn't|aren't|without|except|rather than|instead)\b",
+                       re.IGNORECASE)
+
+
+def numbers_in(text: str) -> list[float] | None:
+    """The numbers written as digits in a short phrase, in order ('7,056 bytes and 28,224
+    bytes' → [7056, 28224]); None when the phrase negates or holds no number."""
+    if len(text) > MAX_NUMBER_CHARS * 2 or _NEGATION.search(text):
+        return None
+    tokens = _NUMBER_TOKEN.findall(text)
+    rest = _NUMBER_TOKEN.sub(" ", text)
+    if not tokens or re.search(r"\d", rest):
+        return None
+    values = []
+    for token in tokens:
+        number = read_number(token)
+        if number is None:
+            return None
+        values.append(number.value)
+    return values

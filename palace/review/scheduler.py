@@ -37,7 +37,13 @@ def from_text(text: str) -> datetime:
 
 
 def desired_retention(conn: sqlite3.Connection) -> float:
-    return float(get_setting(conn, "desired_retention", str(DEFAULT_RETENTION)))
+    # A stored value out of range or not a number (written by hand, or by an import from
+    # before imports were checked) means the default: `palace review` must still open.
+    try:
+        value = float(get_setting(conn, "desired_retention", str(DEFAULT_RETENTION)))
+    except ValueError:
+        return DEFAULT_RETENTION
+    return value if 0.7 <= value <= 0.99 else DEFAULT_RETENTION
 
 
 def set_desired_retention(conn: sqlite3.Connection, value: float) -> None:
@@ -47,7 +53,11 @@ def set_desired_retention(conn: sqlite3.Connection, value: float) -> None:
 
 
 def new_limit(conn: sqlite3.Connection) -> int:
-    return int(get_setting(conn, "new_limit", str(DEFAULT_NEW_LIMIT)))
+    try:  # as desired_retention: a bad stored value means the default
+        value = int(get_setting(conn, "new_limit", str(DEFAULT_NEW_LIMIT)))
+    except ValueError:
+        return DEFAULT_NEW_LIMIT
+    return value if 0 <= value <= 1000 else DEFAULT_NEW_LIMIT
 
 
 def set_new_limit(conn: sqlite3.Connection, value: int) -> None:

@@ -239,8 +239,11 @@ class ReviewSession:
         again with the answer and verdict it had, waiting for a new rating."""
         if not self.rated:
             return None
-        last = self.rated.pop()
+        last = self.rated[-1]
+        # The database first: if it refuses (the prompt was rated again in another window,
+        # busy, read-only), the rating stays in this session's list, nothing lost.
         scheduler.undo(self.conn, last.result.review_id)
+        self.rated.pop()
         # A prompt is in the queue at most once (the learning-step copy a rating queued).
         self.queue = [p for p in self.queue if p.id != last.prompt.id]
         self.queue.insert(0, last.prompt)

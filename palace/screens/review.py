@@ -11,6 +11,7 @@ again; Escape ends the sitting with a summary.
 
 from __future__ import annotations
 
+import sqlite3
 import threading
 from datetime import UTC, datetime
 from typing import Any
@@ -28,6 +29,10 @@ from palace.errors import PalaceError
 from palace.review.graders import AskAgain, Grade
 from palace.review.scheduler import RATING_NAMES
 from palace.review.session import PromptView, ReviewSession, prepare, shuffle_options
+from palace.review.store import DatabaseBusy
+
+RETRY_S = 2.0  # a rating refused as busy is tried again this often
+MAX_ANSWER = 500  # characters an answer may have
 
 PLACEHOLDERS = {
     "recall": "type your answer, Enter to check",
@@ -103,6 +108,7 @@ class ReviewScreen(Screen):
         self.view: PromptView | None = None
         self.phase = "loading"  # loading → asking → graded → … → done
         self.selected = 3
+        self._queued_rating: tuple[str, int] | None = None  # (prompt id, rating) while busy
         self._pending: str | None = None  # an answer submitted while the prompt was preparing
         self._views: dict[str, PromptView] = {}
         self._prepare_lock = threading.Lock()  # project code (predict) runs one at a time
@@ -114,7 +120,9 @@ class ReviewScreen(Screen):
             yield Static("Opening the review…", id="question")
             with VerticalScroll(id="lines-box"):
                 yield Static("", id="lines")
-            yield Input(placeholder="type your answer, Enter to check", id="answer")
+            # max_length: 10,000 typed characters froze the screen for 12 s; no answer is long.
+            yield Input(placeholder="type your answer, Enter to check", id="answer",
+                        max_length=MAX_ANSWER)
             yield Static("", id="result")
             yield Static("", id="summary")
         yield Static("", id="rating")  # outside the scroll: the 1–4 choice is always in view
@@ -134,6 +142,10 @@ class ReviewScreen(Screen):
             self.query_one("#question", Static).update(Text(f"Review unavailable: {exc}",
                                                             style="bold red"))
             return
+        if getattr(self.session.conn, "read_only", False):
+            self.notify("The review database is read-only (its file or folder is not "
+                        "writable): you can review, but no rating is saved.",
+                        title="Read-only", severity="warning", timeout=15)
         self.next_prompt()
 
     def on_unmount(self) -> None:
@@ -175,6 +187,8 @@ class ReviewScreen(Screen):
         counts = self.session.counts()  # as Anki counts them, in the header
         self.sub_title = (f"Review{f' · {self.scope}' if self.scope else ''} — New {counts.new}"
                           f" · Learning {counts.learning} · Due {counts.due}")
+        if getattr(self.session.conn, "read_only", False):  # the banner stays in the header
+            self.sub_title += " · READ-ONLY: ratings are not saved"
         self.query_one("#cue", Static).update(self._place(prompt))
 
     def _place(self, prompt: Any) -> str:
@@ -299,7 +313,10 @@ class ReviewScreen(Screen):
 
     def _show_rating(self) -> None:
         assert self.session is not None
-        intervals = self.session.preview()
+        try:
+            intervals = self.session.preview()
+        except (ArithmeticError, ValueError):  # a stored state fsrs cannot schedule (stability 0)
+            intervals = {}
         text = Text("Rate ")
         for number, name in RATING_NAMES.items():
             chosen = number == self.selected
@@ -319,11 +336,35 @@ class ReviewScreen(Screen):
     def action_rate(self, rating: int) -> None:
         if self.phase != "graded" or self.session is None:
             return
-        result = self.session.rate(rating)  # committed before anything else happens
+        try:
+            result = self.session.rate(rating)  # committed before anything else happens
+        except DatabaseBusy:  # another palace holds the lock: keep the rating and try again
+            prompt = self.session.current
+            self._queued_rating = (prompt.id if prompt else "", rating)
+            self.notify("The review database is busy (another palace is writing): your "
+                        f"rating is queued and retried in {RETRY_S:g} s.", title="Database busy",
+                        severity="warning")
+            self.set_timer(RETRY_S, self._retry_rating)
+            return
+        except (PalaceError, ValueError, ArithmeticError, sqlite3.DatabaseError) as exc:
+            # Read-only database, or a stored state fsrs cannot schedule (a due date in year
+            # 1): nothing was written (the transaction rolled back); say so, keep the screen.
+            self.notify(f"Your rating was not saved: {' '.join(str(exc).split())[:160]}",
+                        title="Not saved", severity="error")
+            return
+        self._queued_rating = None
         if result.leech:
             self.notify("This prompt has lapsed 8 times: the story is not working. Rewrite it "
                         "on its card.", title="Leech", severity="warning")
         self.next_prompt()
+
+    def _retry_rating(self) -> None:
+        queued = self._queued_rating
+        current = self.session.current if self.session is not None else None
+        if queued and self.phase == "graded" and current is not None and current.id == queued[0]:
+            self.action_rate(queued[1])
+            if self._queued_rating is None:
+                self.notify("Your queued rating is saved.", title="Database free again")
 
     def action_accept(self) -> None:
         if self.phase == "graded":
@@ -334,7 +375,11 @@ class ReviewScreen(Screen):
     def action_undo(self) -> None:
         if self.session is None:
             return
-        last = self.session.undo()
+        try:
+            last = self.session.undo()
+        except PalaceError as exc:  # rated again elsewhere, busy or read-only: nothing undone
+            self.notify(f"Nothing was undone: {exc}", title="Undo", severity="warning")
+            return
         if last is None:
             self.notify("Nothing to undo in this session.")
             return

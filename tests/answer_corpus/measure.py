@@ -1,0 +1,69 @@
+"""Grade the whole answer corpus and print the fairness figures.
+
+    python tests/answer_corpus/measure.py            # the graders of this checkout
+    python tests/answer_corpus/measure.py --list     # and every unfair verdict
+
+Right answers rejected (graded close, wrong or asked again), wrong answers accepted (graded
+right), wrong answers given a "close". The figures in the review issue's closing note come from
+this script; to measure an older checkout, run it with that checkout's `palace` first on
+PYTHONPATH (the corpus is read from this file's folder).
+"""
+
+from __future__ import annotations
+
+import sys
+import tomllib
+from pathlib import Path
+
+from palace.content import load_palace
+from palace.major import load_major, word_to_number
+from palace.review import graders
+
+
+def main() -> int:
+    show = "--list" in sys.argv
+    palace = load_palace()
+    cases = {}
+    for path in sorted(Path(__file__).parent.glob("*.toml")):
+        for case in tomllib.loads(path.read_text(encoding="utf-8"))["case"]:
+            cases[case["prompt"]] = case
+    counts = {"right": 0, "right rejected": 0, "wrong": 0, "wrong accepted": 0, "wrong close": 0}
+    for prompt in palace.prompts():
+        case = cases.get(prompt.id)
+        if case is None:
+            continue
+        context: dict = {}
+        if prompt.kind == "peg":
+            context = {"palace_word": load_major().peg(prompt.number),
+                       "word_to_number": word_to_number}
+        elif prompt.kind == "predict":
+            from palace.live_code import compute_prediction
+
+            context = {"expected_value": compute_prediction(prompt)}
+        for want in ("right", "wrong"):
+            for text in case[want]:
+                try:
+                    got = graders.grade(prompt, text, **context).verdict
+                except Exception as exc:  # AskAgain (not in older graders) or a grader bug
+                    got = type(exc).__name__
+                counts[want] += 1
+                unfair = (got != "right") if want == "right" else (got != "wrong")
+                if want == "right" and got != "right":
+                    counts["right rejected"] += 1
+                elif want == "wrong" and got == "right":
+                    counts["wrong accepted"] += 1
+                elif want == "wrong" and got == "close":
+                    counts["wrong close"] += 1
+                if unfair and show:
+                    print(f"{prompt.id}: {text!r} should be {want}, graded {got}")
+    right, wrong = counts["right"], counts["wrong"]
+    print(f"{len(cases)} prompts, {right} right and {wrong} wrong answers")
+    print(f"right answers rejected: {counts['right rejected']} "
+          f"({counts['right rejected'] / max(right, 1):.1%})")
+    print(f"wrong answers accepted: {counts['wrong accepted']}; "
+          f"given a close: {counts['wrong close']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

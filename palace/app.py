@@ -132,6 +132,10 @@ class PalaceApp(App):
             self.notify(f"The terminal is {width}×{height}: the palace needs at least "
                         f"{self.MIN_SIZE[0]}×{self.MIN_SIZE[1]}, enlarge the window.",
                         title="Terminal too small", severity="warning", timeout=8)
+        elif not small and self._warned_small:
+            # Resized back to a size that fits: the notice goes at once (it stayed its 8 s).
+            for note in [n for n in self._notifications if n.title == "Terminal too small"]:
+                self._unnotify(note)
         self._warned_small = small
 
     def action_help(self) -> None:

@@ -172,3 +172,13 @@ def test_a_replay_file_whose_shape_is_not_its_tensors(tmp_path):
 def test_absurd_flags_of_the_other_commands(capsys, argv, words):
     assert main(argv) != 0
     assert words in _one_line(capsys)
+
+
+def test_a_run_dir_with_an_old_best_but_no_last_is_refused(tmp_path, capsys):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "best").write_bytes(b"an earlier run's best")
+    before = _bytes(run)
+    assert main(["train", "--preset", "cartpole", "--run-dir", str(run)]) != 0
+    assert "holds best of an earlier run" in _one_line(capsys)
+    assert _bytes(run) == before

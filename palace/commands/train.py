@@ -279,6 +279,10 @@ def validate(args: argparse.Namespace) -> TrainPlan:
     if (run_dir / "last").exists():
         raise PalaceError(f"--run-dir {run_dir}: already holds a run; continue it with "
                           f"--resume {run_dir} or pick another folder")
+    left = [name for name in ("best", "metrics.csv", "eval.csv") if os.path.lexists(run_dir / name)]
+    if left:  # a run killed before its first `last`: a new one would keep its old `best`
+        raise PalaceError(f"--run-dir {run_dir}: holds {', '.join(left)} of an earlier run with "
+                          "no `last` to resume; pick another folder or move them aside")
     _check_writable(run_dir)
     return TrainPlan(config=config, run_dir=run_dir, resume=False)
 

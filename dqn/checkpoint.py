@@ -21,9 +21,11 @@ Layout of the saved dict (format version 1):
 
 from __future__ import annotations
 
+import errno
 import os
 import re
 import secrets
+import stat
 from collections.abc import Mapping
 from contextlib import suppress
 from pathlib import Path
@@ -71,6 +73,15 @@ def write_atomic(path: str | os.PathLike[str], payload: Mapping[str, Any]) -> Pa
     import torch
 
     path = Path(path)
+    try:
+        info = os.lstat(path)
+    except FileNotFoundError:
+        info = None
+    if info is not None and not stat.S_ISREG(info.st_mode):
+        # A link, folder, FIFO or device at the target is never replaced (nor written through).
+        # (An OSError, like any other failed write: the CLI turns it into one line.)
+        raise FileExistsError(errno.EEXIST, "exists and is not a regular file; refusing to "
+                              "replace it", str(path))
     # Not tempfile.mkstemp: it creates the file 0600; a checkpoint gets the usual umask mode.
     tmp_name = str(path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
     fd = os.open(tmp_name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)

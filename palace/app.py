@@ -174,7 +174,11 @@ def native_stderr_to_log() -> Iterator[None]:
     terminal_fd = os.dup(2)
     terminal = os.fdopen(terminal_fd, "w", buffering=1, encoding=original.encoding,
                          errors=original.errors)
-    log = open(data_dir() / "native-output.log", "ab")
+    try:  # O_NOFOLLOW: a link planted in the data folder is not written through
+        log = os.fdopen(os.open(data_dir() / "native-output.log",
+                                os.O_WRONLY | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW, 0o600), "ab")
+    except OSError:
+        log = open(os.devnull, "ab")  # noqa: SIM115 — closed below, as the log is
     os.dup2(log.fileno(), 2)
     sys.__stderr__ = sys.stderr = terminal
     try:

@@ -161,3 +161,41 @@ def test_eval_and_train_name_a_device_problem(tmp_path, capsys, device, words):
                  "--run-dir", str(tmp_path / "run")]) != 0
     assert words in _one_error_line(capsys)
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "link", "folder"])
+def test_a_checkpoint_or_replay_save_never_replaces_a_non_regular_file(tmp_path, victim, kind):
+    from dqn.checkpoint import write_atomic
+
+    target = tmp_path / "last"
+    if kind == "fifo":
+        os.mkfifo(target)
+    elif kind == "link":
+        target.symlink_to(victim)
+    else:
+        target.mkdir()
+    with pytest.raises(OSError, match="exists and is not a regular file"):
+        write_atomic(target, {"x": 1})
+    assert victim.read_bytes() == VICTIM_BYTES
+    assert (target.is_fifo() if kind == "fifo" else target.is_symlink() if kind == "link"
+            else target.is_dir())
+    _no_temp_left(tmp_path)
+
+
+def test_the_native_output_log_does_not_follow_a_planted_link(palace_home, victim, monkeypatch):
+    from palace.app import native_stderr_to_log
+
+    class Terminal:  # the log is opened only when stderr is a terminal
+        encoding, errors = "utf-8", "strict"
+
+        def isatty(self) -> bool:
+            return True
+
+        def flush(self) -> None:
+            pass
+
+    monkeypatch.setattr(sys, "__stderr__", Terminal())
+    (palace_home / "native-output.log").symlink_to(victim)
+    with native_stderr_to_log():
+        os.write(2, b"ALE banner\n")
+    assert victim.read_bytes() == VICTIM_BYTES

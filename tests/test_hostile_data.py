@@ -218,3 +218,14 @@ def test_an_unreadable_saved_buffer_is_never_replaced(tmp_path):
     assert path.read_bytes() == b"someone's damaged buffer"
     session.close()
     shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+def test_opening_the_palace_cleans_a_stale_pong_buffer_temp(palace_home):
+    stale = palace_home / ".my-pong-buffer.pth.77.0a1b2c3d.tmp"
+    fresh = palace_home / ".my-pong-buffer.pth.78.0a1b2c3e.tmp"  # a save under way right now
+    for path in (stale, fresh):
+        path.write_bytes(b"half a buffer")
+    old = time.time() - 7200
+    os.utime(stale, (old, old))
+    store.connect().close()
+    assert not stale.exists() and fresh.exists()

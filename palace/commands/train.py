@@ -259,7 +259,7 @@ def validate(args: argparse.Namespace) -> TrainPlan:
         # Saves cut short (a kill, a power cut) leave temp files beside last/best and the
         # replay file; an hour-old one belongs to no save under way.
         clean_stale_temps(run_dir, (".last.*.tmp", ".best.*.tmp", ".replay-*.tmp*",
-                                    ".metrics.*.tmp", ".*.json.*.tmp"))
+                                    ".metrics.*.tmp", ".eval.*.tmp", ".*.json.*.tmp"))
         _check_writable(run_dir)
         return TrainPlan(config=config, run_dir=run_dir, resume=True)
 

@@ -180,7 +180,13 @@ def connect(path: Path | None = None, *, upgrade: bool = True) -> PalaceConnecti
     # no lock file appears beside the database): `inspect` of a file another opener is
     # creating read it half made, and four processes on a fresh folder hit "database is locked".
     with _OPENING, _folder_lock(path.parent):
-        return _connect(path, upgrade)
+        conn = _connect(path, upgrade)
+        if not conn.read_only:
+            from palace.paths import clean_stale_temps
+
+            # A save of the Pong buffer cut short (a kill) leaves its temp file here.
+            clean_stale_temps(path.parent, (".my-pong-buffer.pth.*.tmp",))
+        return conn
 
 
 _OPENING = threading.Lock()

@@ -29,8 +29,10 @@ def cartpole(**overrides):
     return config, env, agent, buffer
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def pong():
+    # A fresh agent per test: a module-wide one was trained by one test and then seen, no
+    # longer a frozen copy of its twin, by another (the order decided the verdict).
     config = get_preset("seed").with_overrides({"buffer_size": "64", "batch_size": "8"})
     set_config_seed(config.seed)
     env = make_env(config)

@@ -6,6 +6,7 @@ import contextlib
 import os
 import pickle
 import random
+import warnings
 
 import pytest
 import torch
@@ -228,8 +229,12 @@ def test_a_pickle_that_would_run_code_is_refused_and_not_run(tmp_path, writer, w
         assert marker.exists()
 
 
+@contextlib.contextmanager
 def _no_warning_check():
-    return contextlib.nullcontext()
+    # Any warning inside becomes an error: the check can fail.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        yield
 
 
 def test_a_stop_during_the_fill_saves_last_with_the_partial_buffer(tmp_path):

@@ -99,14 +99,18 @@ class RoomScreen(Screen):
     def action_quiz(self) -> None:
         self.app.open_review(scope=self.room_id)
 
-
-def object_ids_line(card: Any, room_number: int) -> str:
-    """'card drawing-table.hopscotch · demo skip_frames (palace demo 1 skip_frames)'."""
-    line = f"card {card.id}"
-    if card.demo:
-        name = card.demo.partition(":")[2]
-        line += f" · demo: palace demo {room_number} {name}"
-    return line
-
     def action_back(self) -> None:
         self.app.pop_screen()
+
+
+def object_ids_line(card: Any, room_number: int) -> str:
+    """'card drawing-table.hopscotch · demo: palace demo 1 skip_frames' (the CLI's names)."""
+    from palace.demos import ROOM_MODULES
+
+    line = f"card {card.id}"
+    module, _, name = (card.demo or "").partition(":")
+    if module in ROOM_MODULES.values():
+        line += f" · demo: palace demo {room_number} {name}"
+    elif card.demo:
+        line += f" · demo {name}"
+    return line

@@ -186,7 +186,7 @@ async def test_i_was_right_overrules_a_wrong_verdict(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch.skip")
     async with app.run_test(size=(80, 24)) as pilot:
         screen = await _ready(pilot)
-        await pilot.press(*"4 of them, then it lands", "enter")
+        await pilot.press(*"four squares, then lands on the fifth", "enter")
         assert screen.selected == 1 and "o I was right" in _text(screen, "#rating")
         await pilot.press("o")
         assert "right" in _text(screen, "#result") and screen.selected == 3
@@ -260,3 +260,20 @@ async def test_the_palace_app_opens_a_scoped_review_and_returns(palace_home):
         await pilot.press("escape")
         await pilot.pause()
         assert type(app.screen) is base
+
+
+async def test_a_long_cloze_at_80x24_shows_its_blank_with_code_around(palace_home):
+    from palace.content import load_palace
+    from palace.review.session import CLOZE_BLANK
+
+    app = ReviewApp(load_palace(), scope="drawing-compass.rmsprop.cloze")  # blank at line 41
+    async with app.run_test(size=(80, 24)) as pilot:
+        screen = await _ready(pilot)
+        await pilot.pause()
+        box = screen.query_one("#lines-box")
+        lines = screen.view.lines
+        blank = next(i for i, line in enumerate(lines) if CLOZE_BLANK in line)
+        assert blank > box.size.height  # it would be out of view from the top
+        assert box.scroll_y + 2 <= blank < box.scroll_y + box.size.height - 2
+        answer = screen.query_one("#answer").region
+        assert answer.bottom <= screen.query_one(Footer).region.y

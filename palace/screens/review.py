@@ -25,10 +25,16 @@ from textual.containers import VerticalScroll
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Input, Static
 
-from palace.errors import PalaceError
+from palace.errors import OneLineCrash, PalaceError
 from palace.review.graders import AskAgain, Grade
 from palace.review.scheduler import RATING_NAMES
-from palace.review.session import PromptView, ReviewSession, prepare, shuffle_options
+from palace.review.session import (
+    CLOZE_BLANK,
+    PromptView,
+    ReviewSession,
+    prepare,
+    shuffle_options,
+)
 from palace.review.store import DatabaseBusy
 
 RETRY_S = 2.0  # a rating refused as busy is tried again this often
@@ -185,8 +191,9 @@ class ReviewScreen(Screen):
     def _show_cue(self, prompt: Any) -> None:
         assert self.session is not None
         counts = self.session.counts()  # as Anki counts them, in the header
-        self.sub_title = (f"Review{f' · {self.scope}' if self.scope else ''} — New {counts.new}"
-                          f" · Learning {counts.learning} · Due {counts.due}")
+        # the counts first: a narrow header cuts the end, and the scope matters least
+        self.sub_title = (f"New {counts.new} · Learning {counts.learning} · Due {counts.due}"
+                          f" — Review{f' · {self.scope}' if self.scope else ''}")
         if getattr(self.session.conn, "read_only", False):  # the banner stays in the header
             self.sub_title += " · READ-ONLY: ratings are not saved"
         self.query_one("#cue", Static).update(self._place(prompt))
@@ -232,6 +239,9 @@ class ReviewScreen(Screen):
         if view.prompt.kind == "cloze":
             self.query_one("#lines", Static).update(Syntax(code, "python", theme="ansi_dark",
                                                            background_color="default"))
+            blank = next((i for i, line in enumerate(view.lines) if CLOZE_BLANK in line), 0)
+            box = self.query_one("#lines-box", VerticalScroll)  # the blank and the code around
+            self.call_after_refresh(box.scroll_to, y=max(0, blank - 4), animate=False)
         else:
             self.query_one("#lines", Static).update(Text(code))
         answer = self.query_one("#answer", Input)
@@ -428,7 +438,7 @@ class ReviewScreen(Screen):
             self.app.exit()
 
 
-class ReviewApp(App):
+class ReviewApp(OneLineCrash, App):
     """`palace review`: the palace opened straight on a review sitting."""
 
     TITLE = "DQN Palace"

@@ -183,3 +183,23 @@ def test_next_due_after_an_easy_rating(conn):
     assert due is not None and due - scheduler.now_utc() > timedelta(days=1)
     assert describe_due(due).endswith("days")
     assert describe_due(scheduler.now_utc() + timedelta(minutes=9, seconds=50)) == "in 10 min"
+
+
+def test_i_was_right_is_recorded_and_listed_by_palace_check_overrides(palace_home, capsys):
+    from palace.cli import main
+    from palace.content import load_palace
+
+    palace = load_palace()
+    conn = store.connect()
+    session = ReviewSession(palace, conn, scope="plumb-line.clapperboard.count")
+    assert session.answer("a trio of actions").verdict == "wrong"
+    assert session.override().right
+    session.rate(3)
+    row = conn.execute("SELECT answer, verdict, rating FROM reviews").fetchone()
+    assert tuple(row) == ("a trio of actions", "overridden", 3)
+    conn.close()
+    assert main(["check", "--overrides"]) == 0
+    out = capsys.readouterr().out
+    assert "content/rooms/plumb-line.toml:" in out
+    assert "plumb-line.clapperboard.count: 'a trio of actions' marked right 1×" in out
+    assert out.rstrip().endswith("1 overridden answer")

@@ -12,6 +12,9 @@ HELP = "validate the content (cards, prompts, code and demo references, pegs): f
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--content", metavar="DIR",
                         help="content folder to check (default: the palace's own content/)")
+    parser.add_argument("--overrides", action="store_true",
+                        help="list the answers you marked right with 'I was right' in review, "
+                             "at their prompts (what the graders should learn), and stop")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -19,6 +22,8 @@ def run(args: argparse.Namespace) -> int:
     from palace.content import content_root
 
     root = Path(args.content) if args.content else content_root()
+    if getattr(args, "overrides", False):
+        return list_overrides(root)
     report = check_content(root)
     for issue in report.issues:
         print(issue)
@@ -27,3 +32,26 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
     print(report.summary(), file=sys.stdout if report.ok else sys.stderr)
     return 0 if report.ok else 1
+
+
+def list_overrides(root: Path) -> int:
+    """`palace check --overrides`: file:line: prompt id, the overridden answer, how often."""
+    from palace.content import load_palace
+    from palace.review import scheduler, store
+
+    palace = load_palace(root)
+    prompts = {p.id: p for p in palace.prompts()}
+    files = {c.id: c.source_file for c in palace.cards()}
+    conn = store.connect()
+    try:
+        rows = scheduler.overridden_answers(conn)
+    finally:
+        conn.close()
+    for prompt_id, answer, times, last in rows:
+        prompt = prompts.get(prompt_id)
+        where = f"{files[prompt.card_id]}:{prompt.line}" if prompt else "(removed prompt)"
+        print(f"{where}: {prompt_id}: {answer[:200]!r} marked right {times}× "
+              f"(last {last[:10]}); if it is fair, add it to the prompt and to "
+              "tests/answer_corpus")
+    print(f"{len(rows)} overridden answer{'s' if len(rows) != 1 else ''}")
+    return 0

@@ -238,3 +238,13 @@ def leeches(conn: sqlite3.Connection) -> list[tuple[str, int]]:
     rows = conn.execute("SELECT prompt_id, lapses FROM prompt_state WHERE lapses >= ? "
                         "ORDER BY lapses DESC, prompt_id", (LEECH_LAPSES,)).fetchall()
     return [(r[0], r[1]) for r in rows]
+
+
+def overridden_answers(conn: sqlite3.Connection) -> list[tuple[str, str, int, str]]:
+    """(prompt id, answer, times, last review) of every answer the learner marked right with
+    "I was right" (verdict 'overridden'), most often first: what a prompt should learn."""
+    rows = conn.execute(
+        "SELECT prompt_id, answer, count(*), max(reviewed_at) FROM reviews "
+        "WHERE verdict = 'overridden' GROUP BY prompt_id, answer "
+        "ORDER BY count(*) DESC, prompt_id, answer").fetchall()
+    return [(r[0], r[1], int(r[2]), r[3]) for r in rows]

@@ -142,7 +142,26 @@ def check_once(exercise, levels) -> bool:
               + f"\nA hint: palace workshop hint {exercise.id}")
     if whole:
         record_check(exercise.id, report.passed, report.levels_passed())
+    if report.curves:
+        _show_curves(exercise, report.curves[0])
     return report.passed
+
+
+def _show_curves(exercise, yours: dict) -> None:
+    """Level 3: yours beside the healthy curve (trained once, then cached), as text and a PNG."""
+    from palace.workshop.curves import curve_lines, healthy_curve, save_png
+    from palace.workshop.files import exercises_dir
+
+    print("the healthy curve (the project's own code; trained once, then kept):", flush=True)
+    healthy = healthy_curve(exercise, on_event=print_event)
+    for label, curve in (("healthy", healthy), ("yours", yours)):
+        if curve:
+            x, y = curve_lines(curve)
+            points = "  ".join(f"{int(step):,}: {value:.0f}" for step, value in zip(x, y, strict=True))
+            print(f"  {label:<8} greedy return by step  {points}")
+    png = save_png(exercises_dir() / f"{exercise.id}-cartpole.png", yours, healthy,
+                   f"{exercise.id}: CartPole, yours and the healthy code")
+    print(f"  curves: {png}")
 
 
 def _check(exercise, levels) -> int:

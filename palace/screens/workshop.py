@@ -64,6 +64,7 @@ class WorkshopScreen(Screen):
         self.reset_armed: str | None = None
         self._watch_stop: threading.Event | None = None
         self._watching: str | None = None
+        self._shown_id: str | None = None
 
     def compose(self) -> ComposeResult:
         yield Header()
@@ -124,6 +125,11 @@ class WorkshopScreen(Screen):
         return self.exercises[index]
 
     def on_option_list_option_highlighted(self, event: OptionList.OptionHighlighted) -> None:
+        current = self.current
+        if current is not None and current.id == self._shown_id:
+            self._show_exercise()  # the list was refilled (new marks): keep the output
+            return
+        self._shown_id = current.id if current is not None else None
         self.output = []
         self.reset_armed = None
         self.query_one("#ws-output", Static).update("")

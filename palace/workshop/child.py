@@ -2,7 +2,8 @@
 
 Prints one JSON object per line on stdout: `{"type": "level", ...}` when a level starts,
 `{"type": "case", ...}` per case, `{"type": "curve", ...}` for level 3's learning curves,
-`{"type": "error", ...}` when the file cannot be used, and `{"type": "done"}` at the end. The
+`{"type": "error", ...}` when the file cannot be used, and `{"type": "done"}` at the end
+(what the learner's code prints goes to stderr, so it cannot be mistaken for a result). The
 parent (`runner.py`) starts it with a time and a memory limit; nothing here runs in the app.
 
 The learner's function is loaded from the file, its name checked, and for levels 2 and 3
@@ -18,10 +19,21 @@ import sys
 from pathlib import Path
 from typing import Any
 
+_PROTOCOL: list[Any] = []  # the stream the parent reads (the original stdout)
+
 
 def emit(obj: dict[str, Any]) -> None:
-    sys.stdout.write(json.dumps(obj) + "\n")
+    stream = _PROTOCOL[0] if _PROTOCOL else sys.stdout
+    stream.write(json.dumps(obj) + "\n")
+    stream.flush()
+
+
+def _own_stdout() -> None:
+    """Keep stdout for the results: what the learner prints goes to stderr instead."""
     sys.stdout.flush()
+    _PROTOCOL.append(os.fdopen(os.dup(1), "w", encoding="utf-8"))
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
 
 
 def load_learner(path: Path, name: str) -> Any:
@@ -38,6 +50,7 @@ def load_learner(path: Path, name: str) -> Any:
 
 def main(argv: list[str]) -> int:
     exercise_id, file_name, levels_text = argv[:3]
+    _own_stdout()
     levels = [int(n) for n in levels_text.split(",") if n]
     from palace.workshop.level1 import run_level1, where_raised
     from palace.workshop.model import LEVEL_NAMES, find_exercise
@@ -62,6 +75,9 @@ def main(argv: list[str]) -> int:
         learner = load_learner(path, exercise.name)
     except SyntaxError as exc:
         emit({"type": "error", "message": f"{path.name}:{exc.lineno}: syntax error: {exc.msg}"})
+        return 0
+    except LookupError as exc:  # the file defines no function of that name
+        emit({"type": "error", "message": str(exc)})
         return 0
     except Exception as exc:  # noqa: BLE001 - the learner's module may raise anything
         first = (str(exc).splitlines() or [""])[0]

@@ -72,6 +72,7 @@ def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None
     report = CheckReport(exercise.id, levels)
     limit = timeout if timeout is not None else sum(TIME_LIMITS[n] for n in levels)
     workdir = tempfile.mkdtemp(prefix="palace-workshop-")
+    os.mkdir(os.path.join(workdir, "home"))
     env = {k: v for k, v in os.environ.items() if not k.startswith("PALACE_")}
     env.update(PALACE_HOME=os.path.join(workdir, "home"), PYTHONDONTWRITEBYTECODE="1",
                OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1", PYTHONPATH=_project_root())

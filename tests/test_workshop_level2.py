@@ -1,0 +1,74 @@
+"""Level 2 (probe environments): the real agent with the reference plugged in reaches the known
+Q-values; with every starting file that declares level 2, it does not.
+
+The reference of a function is the same code for each of its exercises, so it is run once per
+function. Slow: a few hundred real training steps per probe.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dqn.agent import AgentDQN
+from palace.workshop.model import load_exercises
+from palace.workshop.probes import GAMMA, PROBES, ProbeEnv, run_probe
+from palace.workshop.source import reference_code, start_code
+from palace.workshop.validate import run_trusted
+
+pytestmark = pytest.mark.slow
+LEVEL2 = [e for e in load_exercises() if 2 in e.levels]
+ONE_PER_FUNCTION = list({e.function: e for e in LEVEL2}.values())
+
+
+@pytest.fixture(autouse=True)
+def _threads(one_torch_thread):
+    yield
+
+
+def test_the_probes_say_what_the_right_values_are():
+    env = ProbeEnv(3)
+    obs, _ = env.reset(seed=0)
+    rewards = []
+    done = False
+    while not done:
+        obs, reward, done, _, _ = env.step(0)
+        rewards.append(reward)
+    assert rewards == [0.0, 0.0, 1.0]
+    assert PROBES[3].expect[0][2] == pytest.approx(GAMMA ** 2)
+
+
+@pytest.mark.parametrize("exercise", ONE_PER_FUNCTION, ids=lambda e: e.function.split(":")[1])
+def test_the_reference_reaches_every_known_q_value(exercise):
+    results = run_trusted(exercise, reference_code(exercise), 2)
+    assert len(results) == len(PROBES)
+    assert all(r.ok for r in results), [(r.name, r.message) for r in results if not r.ok]
+
+
+@pytest.mark.parametrize("exercise", LEVEL2, ids=lambda e: e.id)
+def test_the_starting_file_fails_a_probe(exercise):
+    results = run_trusted(exercise, start_code(exercise), 2)
+    failed = [r for r in results if not r.ok]
+    assert failed
+    if exercise.kind == "repair":
+        assert not any("NotImplementedError" in r.message for r in failed)
+        assert any("known" in r.message for r in failed)  # a wrong Q-value, named
+
+
+def test_a_plug_is_undone_after_the_trusted_run():
+    real = AgentDQN.__dict__["_sample_targets"]
+    exercise = next(e for e in LEVEL2 if e.id == "st-done-missing")
+    run_trusted(exercise, start_code(exercise), 2)
+    assert AgentDQN.__dict__["_sample_targets"] is real
+
+
+def test_the_missing_done_mask_shows_as_a_return_of_one_over_one_minus_gamma():
+    from palace.workshop.validate import load_code, plugged
+
+    exercise = next(e for e in LEVEL2 if e.id == "st-done-missing")
+    with plugged(exercise, load_code(exercise, start_code(exercise))):
+        ok, line = run_probe(PROBES[0], steps=600)
+    assert not ok
+    value = float(line.split("= ")[1].split(",")[0])
+    assert value > 2.0 and value < 1 / (1 - GAMMA) + 0.5
+    assert np.isfinite(value)

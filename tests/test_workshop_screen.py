@@ -1,0 +1,68 @@
+"""The Workshop screen: opened from the map with `e`, a list with status, hints one at a time,
+and a check that runs off the UI thread and turns the exercise's mark into ✓."""
+
+from __future__ import annotations
+
+import pytest
+from test_app_support import settle
+
+from palace.app import PalaceApp
+from palace.content import load_palace
+from palace.screens.workshop import WorkshopScreen
+from palace.workshop.files import ensure_file, write_file
+from palace.workshop.model import load_exercises
+from palace.workshop.source import reference_code
+
+
+def option_texts(screen) -> list[str]:
+    options = screen.query_one("#ws-list")
+    return [str(options.get_option_at_index(i).prompt) for i in range(options.option_count)]
+
+
+@pytest.mark.parametrize("size", [(80, 24), (100, 32)])
+async def test_e_on_the_map_opens_the_list_and_h_gives_hints_one_at_a_time(size):
+    app = PalaceApp(load_palace())
+    async with app.run_test(size=size) as pilot:
+        await settle(app, pilot)
+        await pilot.press("e")
+        await settle(app, pilot)
+        screen = app.screen
+        assert isinstance(screen, WorkshopScreen)
+        texts = option_texts(screen)
+        assert len(texts) == len(load_exercises()) and texts[0] == "· dt-grayscale"
+        assert "The grayscale fish" in str(screen.query_one("#ws-detail").content)
+        await pilot.press("h")
+        extra = str(screen.query_one("#ws-extra").content)
+        assert "hint 1 of 3" in extra and "hint 2" not in extra
+        await pilot.press("h")
+        assert "hint 2 of 3" in str(screen.query_one("#ws-extra").content)
+        await pilot.press("down")
+        assert "bright" in str(screen.query_one("#ws-detail").content)
+        assert screen.query_one("#ws-list").region.right <= size[0]
+        await pilot.press("o")  # no solution before a pass
+        assert any("opens after a pass" in n.message for n in app._notifications)
+        await pilot.press("escape")
+        assert not isinstance(app.screen, WorkshopScreen)
+
+
+@pytest.mark.slow
+async def test_a_check_runs_in_a_worker_and_marks_a_pass():
+    exercise = next(e for e in load_exercises() if e.id == "ss-exponential")
+    write_file(ensure_file(exercise), reference_code(exercise))
+    app = PalaceApp(load_palace())
+    async with app.run_test(size=(100, 32)) as pilot:
+        app.push_screen(WorkshopScreen(card_id=exercise.card))
+        await settle(app, pilot)
+        screen = app.screen
+        index = [e.id for e in screen.exercises].index(exercise.id)
+        screen.query_one("#ws-list").highlighted = index
+        await pilot.pause()
+        await pilot.press("c")
+        assert screen.running  # the UI goes on while the child runs
+        await settle(app, pilot)
+        assert not screen.running
+        assert "passed" in str(screen.query_one("#ws-output").content)
+        assert option_texts(screen)[index] == "✓ ss-exponential"
+        await pilot.press("o")
+        await settle(app, pilot)
+        assert "def exponential_epsilon" in str(screen.query_one("#ws-extra").content)

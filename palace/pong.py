@@ -31,34 +31,50 @@ BUFFER_CAPACITY = 10_000
 class ActionHold:
     """Turns key presses into a held action: terminals send presses and repeats, never releases.
 
-    A press holds its action for `first_hold` seconds (long enough to bridge the terminal's
-    auto-repeat delay), each repeat of the same key extends it by `repeat_hold`; after the last
-    key event the action falls back to NOOP. The opposite key switches at once.
+    A single press is a tap: its action is played for `tap_frames` emulator frames, which moves
+    the paddle a few pixels (ALE's paddle has inertia: 2 frames of UP move it about 9 px of the
+    court's 165, 15 frames about 70). Presses of the same key less than `repeat_gap` seconds
+    apart are the terminal's auto-repeat of a held key (about 30 a second once its delay has
+    passed): each keeps the action on for `repeat_hold` seconds more, so a held key moves the
+    paddle steadily. After the last key event the action falls back to NOOP; the opposite key
+    switches at once.
     """
 
-    def __init__(self, first_hold: float = 0.25, repeat_hold: float = 0.12) -> None:
-        if not (0 < repeat_hold <= first_hold <= 2.0):
-            raise ValueError("hold times must satisfy 0 < repeat_hold <= first_hold <= 2 s")
-        self.first_hold = first_hold
+    def __init__(self, tap_frames: int = 2, repeat_hold: float = 0.08,
+                 repeat_gap: float = 0.1) -> None:
+        if not (1 <= tap_frames <= 30):
+            raise ValueError(f"tap_frames {tap_frames} is outside 1..30")
+        if not (0 < repeat_hold <= 1.0 and 0 < repeat_gap <= 1.0):
+            raise ValueError("hold times must satisfy 0 < repeat_hold, repeat_gap <= 1 s")
+        self.tap_frames = tap_frames
         self.repeat_hold = repeat_hold
+        self.repeat_gap = repeat_gap
         self._action = NOOP
-        self._until = 0.0
+        self._frames_left = 0  # frames still owed to the last tap
+        self._until = 0.0  # a held key's action lasts until then
         self._last_press = -1e9
 
     def press(self, action: int, now: float | None = None) -> None:
         now = time.monotonic() if now is None else now
-        repeating = action == self._action and now - self._last_press < self.first_hold + 0.05
-        hold = self.repeat_hold if repeating else self.first_hold
+        repeating = action == self._action and now - self._last_press < self.repeat_gap
+        if action != self._action:
+            self._until = 0.0  # the other key: switch at once
         self._action = action
-        self._until = max(self._until, now + hold) if repeating else now + hold
+        self._frames_left = max(self._frames_left if repeating else 0, self.tap_frames)
+        if repeating:
+            self._until = max(self._until, now + self.repeat_hold)
         self._last_press = now
 
     def current(self, now: float | None = None) -> int:
+        """The action for the next emulator frame (a tap's frames are used up one by one)."""
         now = time.monotonic() if now is None else now
+        if self._frames_left > 0:
+            self._frames_left -= 1
+            return self._action
         return self._action if now < self._until else NOOP
 
     def release(self) -> None:
-        self._action, self._until = NOOP, 0.0
+        self._action, self._until, self._frames_left = NOOP, 0.0, 0
 
 
 @dataclass

@@ -13,26 +13,69 @@ from dqn.replay import ReplayBuffer
 from palace.pong import DOWN, NOOP, UP, ActionHold, PongSession, load_pong_agent
 
 
-def test_a_press_holds_its_action_then_falls_back_to_noop():
-    hold = ActionHold(first_hold=0.25, repeat_hold=0.1)
+def test_a_tap_plays_its_action_for_a_few_frames_then_falls_back_to_noop():
+    hold = ActionHold(tap_frames=2, repeat_hold=0.08)
     hold.press(UP, now=10.0)
-    assert hold.current(10.2) == UP
-    assert hold.current(10.26) == NOOP
+    assert [hold.current(10.0) for _ in range(4)] == [UP, UP, NOOP, NOOP]
+    hold.press(UP, now=10.5)  # a second tap, not a repeat: again two frames only
+    assert [hold.current(10.5) for _ in range(3)] == [UP, UP, NOOP]
 
 
 def test_auto_repeat_keeps_the_action_continuous_and_the_other_key_switches_at_once():
-    hold = ActionHold(first_hold=0.25, repeat_hold=0.1)
-    for t in (0.0, 0.2, 0.23, 0.26, 0.29, 0.32):  # a press, then the terminal's repeats
+    hold = ActionHold(tap_frames=2, repeat_hold=0.08)
+    hold.press(UP, now=0.0)
+    # the terminal's auto-repeat: after its delay, a repeat every 1/30 s
+    for t in [0.5 + k / 30 for k in range(10)]:
         hold.press(UP, now=t)
-        assert hold.current(t + 0.01) == UP
-    assert hold.current(0.41) == UP and hold.current(0.43) == NOOP
-    hold.press(DOWN, now=0.5)
-    assert hold.current(0.5) == DOWN
+        for frame in range(2):
+            assert hold.current(t + frame / 60) == UP
+    last = 0.5 + 9 / 30
+    assert hold.current(last + 0.07) == UP and hold.current(last + 0.09) == NOOP
+    hold.press(DOWN, now=2.0)
+    assert hold.current(2.0) == DOWN
 
 
-def test_bad_hold_times_are_refused():
+def test_bad_hold_settings_are_refused():
     with pytest.raises(ValueError, match="hold times"):
-        ActionHold(first_hold=0.1, repeat_hold=0.5)
+        ActionHold(repeat_hold=0.0)
+    with pytest.raises(ValueError, match="tap_frames"):
+        ActionHold(tap_frames=0)
+
+
+def _paddle_path(events: list[float], seconds: float) -> list[int]:
+    """Our paddle's RAM y at each drawn frame (32/s) of a real game, UP pressed at `events`."""
+    game = PongSession(seed=0, record=False, draw_fps=32)
+    try:
+        now = 100.0
+        for _ in range(40):  # park the paddle at the bottom, so UP has the whole court
+            game.hold.press(DOWN, now)
+            game.tick(now)
+            now += 1 / 32
+        game.hold.release()
+        for _ in range(40):
+            game.tick(now)
+            now += 1 / 32
+        path, start, pending = [], now, sorted(events)
+        while now < start + seconds:
+            while pending and pending[0] <= now - start:
+                game.hold.press(UP, now)
+                pending.pop(0)
+            game.tick(now)
+            path.append(game.player_paddle_y())
+            now += 1 / 32
+        return path
+    finally:
+        game.close()
+
+
+def test_a_tap_moves_the_paddle_a_few_pixels_and_a_held_key_moves_it_steadily():
+    tap = _paddle_path([0.0], 0.8)
+    assert 3 <= tap[0] - tap[-1] <= 20, f"a tap moved {tap[0] - tap[-1]} px of the 165 px court"
+    held = _paddle_path([0.0] + [0.5 + k / 30 for k in range(10)], 1.0)
+    moves = [a - b for a, b in zip(held, held[1:], strict=False)]
+    repeats = moves[18:26]  # 0.56–0.81 s: the auto-repeat stream
+    assert all(m > 0 for m in repeats), f"a held key stalls: {moves}"
+    assert sum(repeats) > 40
 
 
 @pytest.fixture(scope="module")

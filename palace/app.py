@@ -19,6 +19,7 @@ from textual.app import App
 from textual.binding import Binding
 from textual.screen import Screen
 
+from palace.errors import OneLineCrash
 from palace.screens.palette import PalaceCommands
 
 if TYPE_CHECKING:
@@ -30,7 +31,7 @@ STATS_SCREEN = "palace.screens.stats:StatsScreen"
 PLAY_SCREEN = "palace.screens.play:PlayScreen"
 
 
-class PalaceApp(App):
+class PalaceApp(OneLineCrash, App):
     """Five rooms on a route; each room's objects are cards over the live DQN code."""
 
     TITLE = "DQN Palace"

@@ -45,9 +45,10 @@ def run(args: argparse.Namespace) -> int:
 def run_screen(**kwargs: object) -> int:
     from textual.app import App
 
+    from palace.errors import OneLineCrash
     from palace.screens.play import PlayScreen
 
-    class PongApp(App):
+    class PongApp(OneLineCrash, App):
         TITLE = "DQN Palace · Pong"
 
         def on_mount(self) -> None:

@@ -446,12 +446,15 @@ class AgentDQN:
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what `state_dict` returned (raises KeyError/RuntimeError on a mismatch)."""
         self.wait_for_learner()
-        self.q_online.load_state_dict(state["q_online"])
-        self.q_target.load_state_dict(state["q_target"])
+        self.q_online.load_state_dict(state["q_online"])  # float16 weights are cast on copy
+        # A weights-only file (checkpoint.save_weights) has no twin and no optimizer state:
+        # the twin becomes a copy of q_online and the optimizer starts fresh.
+        self.q_target.load_state_dict(state.get("q_target", self.q_online.state_dict()))
         self._freeze(self.q_target)
         if self.q_actor is not self.q_online:
-            self.q_actor.load_state_dict(state.get("q_actor", state["q_online"]))
-        self.optimizer.load_state_dict(state["optimizer"])
+            self.q_actor.load_state_dict(state.get("q_actor", self.q_online.state_dict()))
+        if "optimizer" in state:
+            self.optimizer.load_state_dict(state["optimizer"])
         self.step = int(state["step"])
         self.episode = int(state["episode"])
         self.frames = int(state.get("frames", 0))

@@ -137,6 +137,44 @@ def save_checkpoint(
     return write_atomic(path, payload)
 
 
+def save_weights(
+    path: str | os.PathLike[str],
+    agent: AgentDQN,
+    config: Config,
+    obs_shape: tuple[int, ...],
+    n_actions: int,
+    half: bool = True,
+    extra: Mapping[str, Any] | None = None,
+) -> Path:
+    """Save only what acting needs: q_online's weights (float16 when `half`), config, counters.
+
+    No target twin, optimizer state or acting copy: a trained Nature CNN takes 3.4 MB in half
+    precision instead of ~34 MB. `load_agent` reads it like any checkpoint (the target twin
+    becomes a copy of q_online, the optimizer starts fresh); it cannot resume training.
+    """
+    import torch
+
+    agent.wait_for_learner()
+    weights = {name: (t.detach().to("cpu", torch.float16) if half and t.is_floating_point()
+                      else t.detach().to("cpu")).contiguous().clone()
+               for name, t in agent.q_online.state_dict().items()}
+    payload = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "contents": "weights",
+        "config": config.to_dict(),
+        "step": int(agent.step),
+        "episode": int(agent.episode),
+        "epsilon": float(agent.epsilon),
+        "versions": {"torch": str(torch.__version__), "dqn": dqn_version()},
+        "architecture": describe_architecture(agent.q_online, obs_shape, n_actions),
+        "agent": {"q_online": weights, "step": int(agent.step), "episode": int(agent.episode),
+                  "frames": int(agent.frames), "epsilon": float(agent.epsilon)},
+        "extra": dict(extra or {}),
+    }
+    return write_atomic(path, payload)
+
+
 def _one_line(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()
     first = text[0] if text else type(exc).__name__

@@ -329,6 +329,9 @@ def resume_session(run_dir: str | os.PathLike[str], config: Config | None = None
     run_dir = Path(run_dir)
     path = run_dir / LAST
     payload = load_checkpoint(path)
+    if payload.get("contents") == "weights":
+        raise CheckpointError(f"{path}: a weights-only file (no optimizer, no target twin): "
+                              "it plays, but cannot resume training")
     if config is None:
         _, config = agent_from_payload(payload, path, "cpu")
     session = _build(config, run_dir, device)

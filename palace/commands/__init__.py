@@ -13,6 +13,7 @@ COMMANDS: list[tuple[str, str]] = [
     ("demo", "demo"),
     ("train", "train"),
     ("eval", "eval"),
+    ("export-agent", "export_agent"),
     ("check", "check"),
     ("export", "export"),
     ("import", "import_history"),

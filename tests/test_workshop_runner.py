@@ -88,3 +88,18 @@ def exponential_epsilon(epsilon, epsilon_min, epsilon_decay):
     assert not (palace_home / "written-by-learner").exists()
     assert exercise_path(exercise).parent == palace_home / "exercises"
     assert os.path.exists(path)
+
+
+def test_a_warm_spare_takes_the_next_check_and_a_new_one_is_started_after(palace_home):
+    from palace.workshop import runner
+
+    exercise = find_exercise("ss-exponential")
+    path = ensure_file(exercise)
+    write_file(path, reference_code(exercise))
+    runner.warm_up()
+    spare = runner._spare[0]
+    report = run_check(exercise, path, keep_warm=True)
+    assert report.passed
+    assert spare.process.poll() is not None  # it ran this check
+    assert runner._spare and runner._spare[0] is not spare  # the next one waits
+    runner._take_spare().close()

@@ -123,14 +123,14 @@ def print_event(event: dict) -> None:
         print(f"  ✗ {event['message']}", flush=True)
 
 
-def check_once(exercise, levels) -> bool:
+def check_once(exercise, levels, keep_warm: bool = False) -> bool:
     from palace.workshop.files import ensure_file
     from palace.workshop.progress import record_check
     from palace.workshop.runner import run_check
 
     path = ensure_file(exercise)
     print(f"checking {exercise.id}: {path}", flush=True)
-    report = run_check(exercise, path, levels, on_event=print_event)
+    report = run_check(exercise, path, levels, on_event=print_event, keep_warm=keep_warm)
     whole = levels is None or set(exercise.levels) <= set(levels)
     failures = report.failures()
     if report.passed:
@@ -186,12 +186,12 @@ def _watch(exercise, levels) -> int:
 
     levels = _valid_levels(exercise, levels)
     path = ensure_file(exercise)
-    check_once(exercise, levels)
+    check_once(exercise, levels, keep_warm=True)
     print(f"\nwatching {path}: save it to check again (Ctrl-C stops)", flush=True)
     for _changes in watchfiles.watch(path.parent, watch_filter=lambda _c, p: p == str(path),
                                      rust_timeout=0, yield_on_timeout=False):
         print(flush=True)
-        check_once(exercise, levels)
+        check_once(exercise, levels, keep_warm=True)
     return 0
 
 

@@ -81,6 +81,14 @@ class WorkshopScreen(Screen):
         self.title = "Workshop"
         self.sub_title = "write and repair the DQN yourself"
         self.load()
+        self.warm()
+
+    @work(thread=True, group="ws-warm")
+    def warm(self) -> None:
+        """A spare check process that loads torch now, while the learner reads (runner.warm_up)."""
+        from palace.workshop.runner import warm_up
+
+        warm_up()
 
     def on_unmount(self) -> None:
         if self._watch_stop is not None:
@@ -186,15 +194,18 @@ class WorkshopScreen(Screen):
         report = None
         try:
             path = ensure_file(exercise)
-            report = run_check(exercise, path, None,
+            report = run_check(exercise, path, None, keep_warm=True,
                                on_event=lambda event: self.app.call_from_thread(self._on_event, event))
             record_check(exercise.id, report.passed, report.levels_passed())
             progress = load_progress()
             healthy = None
-            if report.curves:
-                from palace.workshop.curves import cached_healthy
+            if report.curves:  # level 3 ran: the healthy curve beside it (trained once, then cached)
+                from palace.workshop.curves import healthy_curve
 
-                healthy = cached_healthy()
+                self.app.call_from_thread(self._on_event, {"type": "level", "level": 3,
+                                                           "name": "the healthy curve (once)"})
+                healthy = healthy_curve(exercise, on_event=lambda event: self.app.call_from_thread(
+                    self._on_event, event) if event.get("type") == "progress" else None)
             self.app.call_from_thread(self._finished, exercise, report, progress, healthy)
         except Exception as exc:  # noqa: BLE001 - shown, never raised into the UI
             self.app.call_from_thread(self._failed, f"{type(exc).__name__}: {exc}")
@@ -270,8 +281,7 @@ class WorkshopScreen(Screen):
                 x, y = curve_lines(curve)
                 if x:
                     plt.plot(x, y, label=label, marker="braille")
-        plt.title("greedy return by agent step" + ("" if healthy else
-                  " (healthy curve: palace workshop check with level 3 once)"))
+        plt.title("greedy return by agent step" + ("" if healthy else " (no healthy curve)"))
         plot.add_class("shown")
         plot.refresh()
 

@@ -49,8 +49,23 @@ def load_learner(path: Path, name: str) -> Any:
 
 
 def main(argv: list[str]) -> int:
-    exercise_id, file_name, levels_text = argv[:3]
     _own_stdout()
+    if argv[:1] == ["--wait"]:
+        # A warm spare (runner.warm_up): import the heavy parts now, then wait for one job
+        # on stdin, so the check itself starts with torch already loaded.
+        import torch  # noqa: F401
+
+        import palace.workshop.families.agent  # noqa: F401
+        import palace.workshop.probes  # noqa: F401
+        from palace.workshop.families import known_functions
+
+        known_functions()
+        line = sys.stdin.readline()
+        if not line.strip():
+            return 0  # the parent went away
+        job = json.loads(line)
+        argv = [str(job["exercise"]), str(job["file"]), str(job["levels"])]
+    exercise_id, file_name, levels_text = argv[:3]
     levels = [int(n) for n in levels_text.split(",") if n]
     from palace.workshop.level1 import run_level1, where_raised
     from palace.workshop.model import LEVEL_NAMES, find_exercise

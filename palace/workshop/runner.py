@@ -3,7 +3,8 @@
     report = run_check(exercise, path, levels=(1, 2), on_event=print_it)
 
 The learner's file is the learner's own code, run on request, and only in the child
-(`python -m palace.workshop.child`): an infinite loop, a crash or a huge allocation ends that
+(`python -m palace.workshop.child`; the screen and `watch` keep a spare one waiting with
+torch loaded, `warm_up`, so a re-check on save starts at once): an infinite loop, a crash or a huge allocation ends that
 check with a clear message and this process keeps running. The child starts in a fresh temp
 folder, with PALACE_HOME pointing at another temp folder (so the palace's data is not where
 it looks), a limit on its address space and on its CPU time.
@@ -64,75 +65,134 @@ def _limits() -> None:  # runs in the child between fork and exec
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
 
 
+class _Child:
+    """One started child: its process, temp folder and stderr file."""
+
+    def __init__(self, args: list[str]) -> None:
+        self.workdir = tempfile.mkdtemp(prefix="palace-workshop-")
+        os.mkdir(os.path.join(self.workdir, "home"))
+        env = {k: v for k, v in os.environ.items() if not k.startswith("PALACE_")}
+        env.update(PALACE_HOME=os.path.join(self.workdir, "home"), PYTHONDONTWRITEBYTECODE="1",
+                   OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1", PYTHONPATH=_project_root())
+        self.stderr = tempfile.TemporaryFile(mode="w+", dir=self.workdir)
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "palace.workshop.child", *args], cwd=self.workdir, env=env,
+            stdout=subprocess.PIPE, stderr=self.stderr, stdin=subprocess.PIPE, text=True,
+            preexec_fn=_limits)
+
+    def kill(self) -> None:
+        try:
+            os.killpg(self.process.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+    def close(self) -> None:
+        if self.process.poll() is None:
+            self.kill()
+            self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout):
+            if stream is not None:
+                try:
+                    stream.close()
+                except OSError:
+                    pass
+        self.stderr.close()
+        shutil.rmtree(self.workdir, ignore_errors=True)
+
+
+_spare: list[_Child] = []  # at most one warm child, waiting for a job
+_spare_lock = threading.Lock()
+
+
+def warm_up() -> None:
+    """Start a spare child that loads torch now, so the next check starts at once (the screen
+    and `watch` keep one ready; it exits by itself when this process does)."""
+    with _spare_lock:
+        if _spare and _spare[0].process.poll() is None:
+            return
+        for child in _spare:
+            child.close()
+        _spare[:] = [_Child(["--wait"])]
+
+
+def _take_spare() -> _Child | None:
+    with _spare_lock:
+        child = _spare.pop() if _spare else None
+    if child is not None and child.process.poll() is not None:
+        child.close()
+        return None
+    return child
+
+
 def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None = None,
               on_event: Callable[[dict[str, Any]], None] | None = None,
-              timeout: float | None = None) -> CheckReport:
-    """Check the file at `path` (a learner's file, or '-' for the healthy CartPole run)."""
+              timeout: float | None = None, keep_warm: bool = False) -> CheckReport:
+    """Check the file at `path` (a learner's file, or '-' for the healthy CartPole run).
+
+    With `keep_warm`, a spare child is started afterwards for the next check (warm_up).
+    """
     levels = tuple(exercise.levels if levels is None else levels)
     report = CheckReport(exercise.id, levels)
     limit = timeout if timeout is not None else sum(TIME_LIMITS[n] for n in levels)
-    workdir = tempfile.mkdtemp(prefix="palace-workshop-")
-    os.mkdir(os.path.join(workdir, "home"))
-    env = {k: v for k, v in os.environ.items() if not k.startswith("PALACE_")}
-    env.update(PALACE_HOME=os.path.join(workdir, "home"), PYTHONDONTWRITEBYTECODE="1",
-               OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1", PYTHONPATH=_project_root())
     file_arg = str(path) if str(path) == "-" else str(Path(path).resolve())
-    command = [sys.executable, "-m", "palace.workshop.child", exercise.id, file_arg,
-               ",".join(str(n) for n in levels)]
+    level_arg = ",".join(str(n) for n in levels)
     started = time.perf_counter()
-    stderr = tempfile.TemporaryFile(mode="w+", dir=workdir)
-    timed_out = threading.Event()
-    try:
-        process = subprocess.Popen(command, cwd=workdir, env=env, stdout=subprocess.PIPE,
-                                   stderr=stderr, stdin=subprocess.DEVNULL, text=True,
-                                   preexec_fn=_limits)
-
-        def kill() -> None:
-            timed_out.set()
-            try:
-                os.killpg(process.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-
-        timer = threading.Timer(limit, kill)
-        timer.start()
-        done = False
+    child = _take_spare()
+    if child is not None:
+        assert child.process.stdin is not None
         try:
-            assert process.stdout is not None
-            for line in process.stdout:
-                try:
-                    event = json.loads(line)
-                except json.JSONDecodeError:
-                    continue  # the learner printed something: not ours
-                if not isinstance(event, dict) or "type" not in event:
-                    continue
-                kind = event["type"]
-                if kind == "case":
-                    report.cases.append(event)
-                elif kind == "level":
-                    report.levels_started.append(int(event["level"]))
-                elif kind == "curve":
-                    report.curves.append(event)
-                elif kind == "error":
-                    report.error = str(event.get("message", "the check failed"))
-                elif kind == "done":
-                    done = True
-                if on_event is not None:
-                    on_event(event)
-            process.wait()
-        finally:
-            timer.cancel()
-            if process.poll() is None:
-                kill()
-                process.wait()
+            child.process.stdin.write(json.dumps({"exercise": exercise.id, "file": file_arg,
+                                                  "levels": level_arg}) + "\n")
+            child.process.stdin.close()
+        except OSError:
+            child.close()
+            child = None
+    if child is None:
+        child = _Child([exercise.id, file_arg, level_arg])
+        assert child.process.stdin is not None
+        child.process.stdin.close()  # nothing to read: input() in the learner's code ends at once
+    timed_out = threading.Event()
+
+    def kill() -> None:
+        timed_out.set()
+        child.kill()
+
+    timer = threading.Timer(limit, kill)
+    timer.start()
+    done = False
+    try:
+        assert child.process.stdout is not None
+        for line in child.process.stdout:
+            try:
+                event = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            if not isinstance(event, dict) or "type" not in event:
+                continue
+            kind = event["type"]
+            if kind == "case":
+                report.cases.append(event)
+            elif kind == "level":
+                report.levels_started.append(int(event["level"]))
+            elif kind == "curve":
+                report.curves.append(event)
+            elif kind == "error":
+                report.error = str(event.get("message", "the check failed"))
+            elif kind == "done":
+                done = True
+            if on_event is not None:
+                on_event(event)
+        child.process.wait()
         if report.error is None and not done:
-            report.error = _why_stopped(process.returncode, timed_out.is_set(), limit, stderr)
+            report.error = _why_stopped(child.process.returncode, timed_out.is_set(), limit, child.stderr)
             if on_event is not None:
                 on_event({"type": "error", "message": report.error})
     finally:
-        stderr.close()
-        shutil.rmtree(workdir, ignore_errors=True)
+        timer.cancel()
+        child.close()
         report.seconds = time.perf_counter() - started
+    if keep_warm:
+        warm_up()
     return report
 
 

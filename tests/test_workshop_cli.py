@@ -111,3 +111,8 @@ def test_check_records_a_failure_then_a_pass_and_opens_the_solution(capsys, pala
     assert entry["seconds_to_pass"] >= 0
     assert run(capsys, "list")[1].count("passing") >= 1
     assert run(capsys, "solution", exercise.id)[0] == 0
+
+
+def test_palace_exercise_is_the_same_command(capsys):
+    assert main(["exercise", "list"]) == 0
+    assert "0 of 22 passing" in capsys.readouterr().out

@@ -19,5 +19,6 @@ COMMANDS: list[tuple[str, str]] = [
     ("import", "import_history"),
     ("export-anki", "export_anki"),
     ("workshop", "workshop"),
+    ("exercise", "workshop"),  # the same command under the rustlings name
     ("serve", "serve"),
 ]

@@ -192,3 +192,34 @@ def test_keyboard_spellings_of_symbols_count():
     assert graders.grade_recall(["-21"], "- 21").right
     assert graders.grade_recall(["1e-4"], "1 e-4").right
     assert graders.grade_recall(["100800", "100,800"], "100,800").right
+
+
+def test_numbers_as_people_write_them():
+    recall = graders.grade_recall
+    assert recall(["100800"], "210x160x3").right and recall(["3136"], "64 × 7 × 7").right
+    assert recall(["50000"], "50k").right and recall(["50000"], "fifty thousand").right
+    assert recall(["84"], "eighty-four").right and recall(["-1"], "negative one").right
+    assert recall(["65"], "every 65 episodes").right and recall(["3"], "3 (LEFT)").right
+    assert recall(["79 %"], "about 79 %").right and recall(["79 %"], "79").right
+    assert recall(["0.00025"], "2.5 × 10⁻⁴").right  # superscripts, not NFKC's '10-4'
+    assert recall(["0.995"], "0.995 (99.5 %)").right  # a restatement after the answer
+    assert recall(["33600"], "210*160 = 33600").right  # a worked answer
+    assert recall(["128"], "2^7").right and not recall(["128"], "9^9^9").right
+    # exact counts are exact; a tolerance is stated on the prompt, for rounded values only
+    assert not recall(["1685667"], "1,685,500").right and not recall(["100800"], "100,790").right
+    assert recall(["90.4 %"], "90 %", tolerance=0.005).right
+    assert not recall(["90.4 %"], "90 %").right
+    assert not recall(["-1"], "1").right and not recall(["-21"], "21").right
+    assert not recall(["32"], "not 32").right and not recall(["64"], "64 or 65").right
+
+
+def test_primes_and_traps():
+    answers = ["the next state", "s′", "s'"]
+    for text in ["s′", "s'", "s prime", "next state s'", "s′ (the next state)"]:
+        assert graders.grade_recall(answers, text, traps=["s", "state"]).right, text
+    trap = graders.grade_recall(answers, "s", traps=["s", "state"])
+    assert trap.verdict == "wrong" and "story" in trap.detail
+    assert graders.grade_recall(["0.995"], "0.95", traps=["0.95"]).detail == graders.TRAP_NOTE
+    assert not graders.grade_recall(["fill"], "not fill but store").right  # a negation
+    assert graders.grade_recall(["fill"], "the fill method").right
+    assert not graders.grade_recall(["fill"], "fill_percent", traps=["fill_percent"]).right

@@ -22,11 +22,17 @@ MAX_ANSWER_CHARS = 500
 NUMBER_REL_TOL = 1e-9  # float noise only: exact counts are exact (1,685,500 ≠ 1,685,667)
 
 
+_SUPER_DIGITS = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺", "0123456789-+")
+_SUPERSCRIPT = re.compile(r"[⁻⁺]?[⁰¹²³⁴⁵⁶⁷⁸⁹]+")
+
+
 def clean(text: object) -> str:
     """NFKC-normalise, drop control and format characters (incl. bidi marks), cap the length."""
     if not isinstance(text, str):
         text = "" if text is None else str(text)
-    text = unicodedata.normalize("NFKC", text[: MAX_ANSWER_CHARS * 4])
+    text = _SUPERSCRIPT.sub(lambda m: "^" + m.group(0).translate(_SUPER_DIGITS),
+                            text[: MAX_ANSWER_CHARS * 4])  # 10⁻⁴ → 10^-4, not NFKC's 10-4
+    text = unicodedata.normalize("NFKC", text)
     kept = []
     for ch in text:
         category = unicodedata.category(ch)

@@ -117,16 +117,40 @@ def _numbers_match(given: str, answer: str, tolerance: float) -> bool | None:
 _NEGATION = re.compile(r"\b(?:not|no|never|isn't|aren't|without|except|rather|instead|nor)\b")
 
 
-def _names(given_key: str, answer_key: str, trap_keys: Sequence[str], given: str) -> bool:
+def _names(given_key: str, answer_key: str, trap_keys: Sequence[str], given: str,
+           accepted_keys: Sequence[str]) -> bool:
     """The accepted answer said with a few more words ('computing the Bellman targets' for
-    'the Bellman target', 'off-policy learning'): never with a negation or a trap inside."""
+    'the Bellman target', 'off-policy learning'): never with a negation, or a trap in the
+    words left once the accepted answers are taken out ("next state s'" is fine, "s" alone
+    is the trap)."""
     words, wanted = given_key.split(), answer_key.split()
     extra = len(words) - len(wanted)
     if len(answer_key) < 3 or not 1 <= extra <= 3 or _NEGATION.search(normalise_text(given)):
         return False
-    if any(trap and f" {trap} " in f" {given_key} " for trap in trap_keys):
+    if not any(words[i:i + len(wanted)] == wanted for i in range(extra + 1)):
         return False
-    return any(words[i:i + len(wanted)] == wanted for i in range(extra + 1))
+    rest = f" {given_key} "
+    for key in sorted(accepted_keys, key=len, reverse=True):
+        if key:
+            rest = rest.replace(f" {key} ", " ")
+    return not any(trap and f" {trap} " in rest for trap in trap_keys)
+
+
+_PAREN_TAIL = re.compile(r"^(.*\S)\s*\(([^()]*)\)\s*\.?$")
+
+
+def _equation_value(given: str) -> str | None:
+    """'210*160 = 33600', '0.99^10 = 0.904': one number when every side agrees."""
+    sides = [side.strip() for side in given.split("=")]
+    if len(sides) < 2 or not all(sides):
+        return None
+    values = [read_number(side) for side in sides]
+    if any(v is None for v in values):
+        return None
+    last = values[-1].value  # type: ignore[union-attr]
+    if all(abs(v.value - last) <= 0.006 * abs(last) + 1e-12 for v in values):  # type: ignore
+        return sides[-1]
+    return None
 
 
 def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
@@ -155,9 +179,15 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
                 given_key.replace(" ", "") == expected_key.replace(" ", "") or
                 given_text.replace(" ", "") == expected_text.replace(" ", "")):
             return Grade("right", shown, credit=1.0)  # 'RMS prop', 'SpaceInvaders'
+    accepted_keys = [key_words(answer) for answer in accepted]
     for answer in accepted:
-        if _names(given_key, key_words(answer), trap_keys, given) and \
+        if _names(given_key, key_words(answer), trap_keys, given, accepted_keys) and \
                 read_number(clean(answer)) is None:
+            return Grade("right", shown, credit=1.0)
+    # '0.00025 (2.5e-4)', "s′ (the next state)": the answer with a restatement after it;
+    # '210*160 = 33600': a worked answer. Each is graded by its own answer part.
+    for part in _alternate_parts(clean(given)):
+        if _text_grade(part, accepted, shown, traps=traps, tolerance=tolerance).right:
             return Grade("right", shown, credit=1.0)
     if any_number:
         return Grade("wrong", shown, "a different number")
@@ -167,6 +197,15 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
             return Grade("close", shown, "a spelling slip", 0.5,
                          char_diff(given_text, expected_text))
     return Grade("wrong", shown)
+
+
+def _alternate_parts(given: str) -> list[str]:
+    parts = []
+    if (m := _PAREN_TAIL.match(given)) and not _NEGATION.search(normalise_text(m.group(2))):
+        parts.append(m.group(1))
+    if (value := _equation_value(given)) is not None:
+        parts.append(value)
+    return parts
 
 
 # ---------------------------------------------------------------- one grader per kind

@@ -187,6 +187,9 @@ def numbers_in(text: str) -> list[float] | None:
         return None
     tokens = _NUMBER_TOKEN.findall(text)
     rest = _NUMBER_TOKEN.sub(" ", text)
+    if not tokens and not re.search(r"\d", text):  # 'by one update', 'a single frame'
+        words = [w for w in re.findall(r"[a-z]+", text.lower()) if w in _UNITS or w == "single"]
+        return [float(_UNITS.get(words[0], 1))] if len(words) == 1 else None
     if not tokens or re.search(r"\d", rest):
         return None
     values = []

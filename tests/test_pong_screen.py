@@ -70,3 +70,56 @@ async def test_a_broken_checkpoint_shows_a_message_not_a_crash(tmp_path):
         text = str(screen.query_one("#scoreline", Static).render())
         assert "Cannot start Pong" in text and "broken.pt" in text
         await pilot.press("q")  # leaving still works
+
+
+def _footer_keys(screen) -> dict[str, object]:
+    footer = screen.query_one("Footer")
+    return {key.key: key for key in footer.query("FooterKey")}
+
+
+async def test_each_mode_shows_its_own_keys_and_q_stays_on_an_80_column_footer():
+    for mode, mine, other in [("play", {"w", "s"}, {"plus", "minus"}),
+                              ("watch", {"plus", "minus"}, {"w", "s"})]:
+        screen = PlayScreen(mode=mode, seed=0)
+        async with PongTestApp(screen).run_test(size=(80, 24)) as pilot:
+            await wait_for(pilot, lambda s=screen: s.last_tick is not None)
+            await pilot.pause(0.2)
+            keys = _footer_keys(screen)
+            assert mine <= keys.keys() and not other & keys.keys(), (mode, sorted(keys))
+            footer = screen.query_one("Footer")
+            assert footer.region.contains_region(keys["q"].region), "q is cut off the footer"
+            if mode == "watch":
+                await pilot.press("w")  # not a watch key: the agent keeps the paddle
+                assert screen.hold.current() == 0
+
+
+async def test_the_agents_four_frames_are_large_enough_to_show_the_ball_at_100x32():
+    import numpy as np
+
+    from palace.widgets.frame import FrameView
+
+    screen = PlayScreen(seed=0)
+    async with PongTestApp(screen).run_test(size=(100, 32)) as pilot:
+        # wait until the ball is in play in the newest kept frame
+        await wait_for(pilot, lambda: screen.last_tick is not None
+                       and screen.session.frame_number > 120)
+        views = [screen.query_one(f"#frame{i}", FrameView) for i in range(4)]
+        for view in views:
+            cols, rows = view.image_cells
+            assert cols >= 18 and rows >= 9, f"an agent frame is only {cols}×{rows} cells"
+        # the brightest pixel of the state (the ball) survives the shrinking
+        from palace.screens.play import pooled_for
+
+        state = screen.last_tick.state[-1]
+        small = pooled_for(state, *views[-1].size)
+        assert small.max() == state.max() and small.shape[1] == views[-1].image_cells[0]
+        assert np.count_nonzero(small == state.max()) >= 1
+
+
+def test_the_game_over_line_keeps_the_scoreboards_order_and_explains_the_last_picture():
+    from palace.screens.play import game_over_line
+
+    line = game_over_line(21, 0)
+    assert "The computer wins, Computer 21 – You 0" in line and "still shows 20" in line
+    assert "You win, Computer 3 – You 21" in game_over_line(3, 21)
+    assert "still shows" not in game_over_line(2, 1)  # a time limit: the picture is right

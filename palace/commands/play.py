@@ -44,12 +44,15 @@ def run(args: argparse.Namespace) -> int:
 
 def run_screen(**kwargs: object) -> int:
     from textual.app import App
+    from textual.binding import Binding
 
     from palace.errors import OneLineCrash
     from palace.screens.play import PlayScreen
 
     class PongApp(OneLineCrash, App):
         TITLE = "DQN Palace · Pong"
+        # The palette's key with the same label as in the palace ("^p Commands")
+        BINDINGS = [Binding("ctrl+p", "command_palette", "Commands", show=False)]
 
         def on_mount(self) -> None:
             self.push_screen(PlayScreen(**kwargs), callback=lambda _: self.exit())

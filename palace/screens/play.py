@@ -13,7 +13,7 @@ from typing import Any
 from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
-from textual.containers import Horizontal, Vertical
+from textual.containers import Grid, Horizontal, Vertical
 from textual.css.query import NoMatches
 from textual.screen import Screen
 from textual.widgets import Footer, Static
@@ -29,6 +29,7 @@ class PlayScreen(Screen):
 
     CSS_PATH = "play.tcss"
     BINDINGS = [
+        Binding("q,escape", "leave", "Leave"),  # first, so a narrow footer never loses it
         Binding("w", "up", "Up"),
         Binding("s", "down", "Down"),
         Binding("up", "up", "Up", show=False),
@@ -39,8 +40,9 @@ class PlayScreen(Screen):
         Binding("right_square_bracket", "faster", "Faster", key_display="]"),
         Binding("plus,equals_sign", "more_epsilon", "ε +", key_display="+"),
         Binding("minus", "less_epsilon", "ε −", key_display="-"),
-        Binding("q,escape", "leave", "Leave"),
     ]
+    # Keys of one mode only: the paddle in play mode, ε in watch mode.
+    MODE_ACTIONS = {"up": "play", "down": "play", "more_epsilon": "watch", "less_epsilon": "watch"}
 
     def __init__(self, mode: str = "play", checkpoint: str | None = None, epsilon: float = 0.05,
                  speed: float = 1.0, seed: int | None = None, max_frames: int | None = None,
@@ -66,16 +68,21 @@ class PlayScreen(Screen):
 
         self.hold = ActionHold()
 
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        """Hide (and ignore) the other mode's keys: no ε keys in play, no w/s in watch."""
+        mode = self.MODE_ACTIONS.get(action)
+        return mode is None or mode == self.mode
+
     def compose(self) -> ComposeResult:
-        title = "You are the green paddle on the right" if self.mode == "play" else "Watching the agent play"
+        title = "You: the green paddle, right" if self.mode == "play" else "Watching the agent play"
         with Horizontal(id="pong"):
             with Vertical(id="game"):
                 yield Static(title, id="pong-title")
                 yield FrameView(id="board")
                 yield Static("Loading Pong…", id="scoreline")
             with Vertical(id="side"):
-                yield Static("What the agent sees: 4×84×84, oldest → newest", id="state-title")
-                with Horizontal(id="stack"):
+                yield Static("What the agent sees: frames 1–4, 84×84", id="state-title")
+                with Grid(id="stack"):
                     for i in range(4):
                         yield FrameView(id=f"frame{i}", classes="stack-frame")
                 yield Static("", id="qvalues")
@@ -149,13 +156,13 @@ class PlayScreen(Screen):
         self._draw_times.append(time.monotonic())
         self.query_one("#board", FrameView).update(tick.frame)
         for i in range(4):
-            self.query_one(f"#frame{i}", FrameView).update(tick.state[i])
+            view = self.query_one(f"#frame{i}", FrameView)
+            view.update(pooled_for(tick.state[i], view.size.width, view.size.height))
         computer, you = tick.score
         fps = self.fps
         line = f"Computer {computer}  –  You {you}    {fps:4.1f} fps    speed ×{self.speed:g}"
         if tick.game_over:
-            winner = "You win" if you > computer else ("The computer wins" if computer > you else "Time up")
-            line = f"GAME OVER: {winner}, {you}–{computer}.  r: play again   q: leave"
+            line = game_over_line(computer, you)
         self.query_one("#scoreline", Static).update(line)
         self.query_one("#qvalues", Static).update(_q_text(tick, self.checkpoint))
         self.query_one("#status", Static).update(self._status_text(tick))
@@ -247,6 +254,37 @@ class PlayScreen(Screen):
             self.app.notify(f"Your play is experience now: {self.session.saved_total} "
                             "transitions in your replay buffer (see the Plumb Line).", title="Pong")
         self.dismiss()
+
+
+def game_over_line(computer: int, you: int) -> str:
+    """The result in the scoreboard's order (computer left, you right).
+
+    The emulator ends the episode in the frame where the 21st point is scored, before that
+    frame's scoreboard shows it, so the last picture still reads 20: the line says so.
+    """
+    winner = "You win" if you > computer else ("The computer wins" if computer > you else "Time up")
+    line = f"GAME OVER: {winner}, Computer {computer} – You {you}"
+    if max(computer, you) == 21:
+        line += " (the last picture still shows 20: the game ends before it draws the 21st)"
+    return line + ".  r: again  q: leave"
+
+
+def pooled_for(frame: Any, cols: int, rows: int) -> Any:
+    """An 84×84 frame shrunk to the cells it gets by taking the brightest pixel of each block.
+
+    Nearest-neighbour shrinking drops most pixels, and with them the 2-pixel ball; the
+    brightest of each block keeps the ball (the brightest thing on Pong's gray court).
+    """
+    import numpy as np
+
+    height, width = frame.shape[:2]
+    side = min(cols, 2 * rows)  # a square picture: one cell is 1×2 pixels
+    if side <= 0 or side >= min(height, width):
+        return frame
+    out_h, out_w = side - side % 2, side
+    row_edges = np.linspace(0, height, out_h + 1).astype(int)[:-1]
+    col_edges = np.linspace(0, width, out_w + 1).astype(int)[:-1]
+    return np.maximum.reduceat(np.maximum.reduceat(frame, row_edges, axis=0), col_edges, axis=1)
 
 
 def _action_label(action: int, names: Any) -> str:

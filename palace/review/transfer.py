@@ -268,8 +268,25 @@ def _anki_answer(prompt: Any, view: Any) -> str:
     return ""
 
 
+def _anki_paragraphs(text: str) -> str:
+    """Text as HTML paragraphs: a blank line starts a new one, a single line break is a space.
+
+    (The TOML wraps long sentences over several lines; a <br> there broke sentences apart.)
+    """
+    import html
+
+    paragraphs = [" ".join(part.split()) for part in text.split("\n\n")]
+    return "<br><br>".join(html.escape(p) for p in paragraphs if p)
+
+
+def anki_deck_name(palace: Any, room: Any) -> str:
+    """The room's subdeck, "DQN Palace::1 Drawing Table" (Anki nests decks at "::")."""
+    return f"{palace.title}::{room.number} {room.name}"
+
+
 def export_anki(palace: Any, path: str | os.PathLike[str]) -> tuple[int, list[str]]:
-    """The palace as an Anki deck: one note per prompt, story on the back, tagged by room.
+    """The palace as an Anki deck: one subdeck per room, one note per prompt, story on the back,
+    tagged by room.
 
     Returns (notes written, problems): a prompt whose code cannot run (it cannot be asked in
     the palace either) is left out and named in `problems`.
@@ -290,7 +307,9 @@ def export_anki(palace: Any, path: str | os.PathLike[str]) -> tuple[int, list[st
                             "<div class=story>{{Story}}</div>"}],
         css=".card{font-family:sans-serif;font-size:20px}.place{color:#888;font-size:14px}"
             ".story{margin-top:1em;font-style:italic}pre{text-align:left;font-size:14px}")
-    deck = genanki.Deck(ANKI_DECK_ID, palace.title)
+    # One subdeck per room, with fixed ids (re-importing updates them), in route order.
+    decks = {room.id: genanki.Deck(ANKI_DECK_ID + room.number, anki_deck_name(palace, room))
+             for room in palace.rooms}
     count = 0
     problems: list[str] = []
     for prompt in palace.prompts():
@@ -302,14 +321,15 @@ def export_anki(palace: Any, path: str | os.PathLike[str]) -> tuple[int, list[st
         if view.lines:
             question += "<pre>" + html.escape("\n".join(view.lines)) + "</pre>"
         place = html.escape(f"{view.room_name} · {view.object_name}")
-        story = html.escape(view.story).replace("\n", "<br>")
+        story = _anki_paragraphs(view.story)
         answer = html.escape(_anki_answer(prompt, view))
         if prompt.explain:
-            answer += "<br>" + html.escape(prompt.explain)
-        deck.add_note(genanki.Note(model=model, fields=[question, answer, story, place, prompt.id],
+            answer += "<br>" + _anki_paragraphs(prompt.explain)
+        decks[prompt.room_id].add_note(genanki.Note(model=model, fields=[question, answer, story, place, prompt.id],
                                    guid=genanki.guid_for(prompt.id), tags=[prompt.room_id]))
         count += 1
     from palace.paths import write_file
 
-    write_file(path, genanki.Package(deck).write_to_file, what="the deck file")
+    package = genanki.Package([deck for deck in decks.values() if deck.notes])
+    write_file(path, package.write_to_file, what="the deck file")
     return count, problems

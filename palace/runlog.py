@@ -1,8 +1,9 @@
 """A training run's record on disk: `metrics.csv` (one row per episode) and its PNG plot.
 
 The agent only yields events; this module turns the per-episode ones into a CSV that survives a
-crash (one flushed row per episode) and draws reward, loss and ε curves smoothed with a moving
-average, the way the article smooths its reward curve with `np.convolve`.
+crash (one flushed row per episode) and draws reward and loss curves smoothed with a moving
+average, the way the article smooths its reward curve with `np.convolve`, and ε raw (a schedule,
+not a noisy measurement: smoothing would only shift it).
 
 matplotlib is imported only inside `plot_metrics`, and never through pyplot: the figure is drawn
 on an Agg canvas of its own, so no global backend is switched and no window can open.
@@ -209,7 +210,7 @@ def plot_metrics(
     window: int | None = None,
     title: str = "",
 ) -> Path:
-    """Draw reward, loss and ε per episode (raw, faint, plus the moving average) into a PNG.
+    """Draw reward and loss per episode (raw, faint, plus the moving average) and ε raw.
 
     When `eval.csv` lies beside the CSV, a fourth panel shows the evaluation mean ± std per
     agent step. The PNG is written to a temporary file and renamed, so a reader never sees
@@ -241,6 +242,9 @@ def plot_metrics(
         ax.set_xlabel("episode")
         ax.grid(alpha=0.3)
         if len(values) == 0:
+            continue
+        if column == "epsilon":  # a schedule: drawn as it is, never smoothed
+            ax.plot(episodes, values, color=colour, linewidth=1.8)
             continue
         ax.plot(episodes, values, color=colour, alpha=0.25, linewidth=0.8)
         smooth = moving_average(values, window)

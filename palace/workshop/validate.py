@@ -68,6 +68,8 @@ def check_workshop(root: Path, palace: Palace | None, issues: list[Issue],
     from palace.workshop.families import known_functions
     from palace.workshop.source import check_source, reference_code, start_code
 
+    if not any((root / "workshop").glob("*.toml")):
+        return 0  # a palace without exercises (a fixture): nothing to check
     exercises = parse_workshop(root / "workshop", issues)
     per_room: dict[str, int] = {}
     known = set(known_functions())

@@ -191,7 +191,7 @@ def test_i_was_right_is_recorded_and_listed_by_palace_check_overrides(palace_hom
 
     palace = load_palace()
     conn = store.connect()
-    session = ReviewSession(palace, conn, scope="plumb-line.clapperboard.count")
+    session = ReviewSession(palace, conn, scope="drawing-table.bottomless-ledger.outputs")
     assert session.answer("a trio of actions").verdict == "wrong"
     assert session.override().right
     session.rate(3)
@@ -200,6 +200,6 @@ def test_i_was_right_is_recorded_and_listed_by_palace_check_overrides(palace_hom
     conn.close()
     assert main(["check", "--overrides"]) == 0
     out = capsys.readouterr().out
-    assert "content/rooms/plumb-line.toml:" in out
-    assert "plumb-line.clapperboard.count: 'a trio of actions' marked right 1×" in out
+    assert "content/rooms/drawing-table.toml:" in out
+    assert "drawing-table.bottomless-ledger.outputs: 'a trio of actions' marked right 1×" in out
     assert out.rstrip().endswith("1 overridden answer")

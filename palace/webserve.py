@@ -12,6 +12,7 @@ import html
 import ipaddress
 import logging
 import shlex
+import signal
 import sys
 from pathlib import Path
 
@@ -190,6 +191,24 @@ class PalaceServer(Server):
     def url(self) -> str:
         host = f"[{self.host}]" if ":" in self.host else self.host
         return f"http://{host}:{self.port}/"
+
+    def serve(self, debug: bool = False) -> None:
+        """Serves until Ctrl+C or SIGTERM, on a new event loop (so it can run more than once in
+        a process: textual-serve's own reuses the default loop, closed by a previous run)."""
+        self.debug = debug
+        self.initialize_logging()
+        loop = asyncio.new_event_loop()
+        try:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                loop.add_signal_handler(sig, self.request_exit)
+        except (NotImplementedError, RuntimeError):
+            pass  # no signal handlers here (Windows, or not the main thread)
+        try:
+            web.run_app(self._make_app(), host=self.host, port=self.port, loop=loop,
+                        handle_signals=False, print=None)
+        finally:
+            if not loop.is_closed():
+                loop.close()
 
     def initialize_logging(self) -> None:
         logging.basicConfig(level="DEBUG" if self.debug else "INFO", format="%(message)s",

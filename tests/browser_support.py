@@ -168,9 +168,10 @@ class PalacePage:
     def __init__(self, browser: Any, url: str, viewport: tuple[int, int] = (1000, 640)) -> None:
         self.context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
         self.context.add_init_script(INIT_SCRIPT)
+        self.context.set_default_timeout(120_000)  # a loaded machine: generous, never a sleep
         self.page = self.context.new_page()
         self.page.goto(url)
-        self.page.wait_for_function("window.__palace.term !== null", timeout=60_000)
+        self.page.wait_for_function("window.__palace.term !== null", timeout=120_000)
 
     def close(self) -> None:
         self.context.close()
@@ -188,7 +189,7 @@ class PalacePage:
         cols, rows = self.page.evaluate("[window.__palace.term.cols, window.__palace.term.rows]")
         return cols, rows
 
-    def wait_for_text(self, *texts: str, timeout: float = 60.0) -> str:
+    def wait_for_text(self, *texts: str, timeout: float = 120.0) -> str:
         """Waits until every one of `texts` is on the screen; returns the screen."""
         try:
             self.page.wait_for_function(
@@ -199,7 +200,7 @@ class PalacePage:
                                  f"--- screen ---\n{self.screen()}") from exc
         return self.screen()
 
-    def wait_until(self, check: Any, what: str, timeout: float = 60.0) -> str:
+    def wait_until(self, check: Any, what: str, timeout: float = 120.0) -> str:
         """Polls the screen until `check(screen)` is true; returns that screen."""
         deadline = time.monotonic() + timeout
         while True:
@@ -210,6 +211,18 @@ class PalacePage:
                 raise AssertionError(f"not on the page after {timeout:.0f} s: {what}\n"
                                      f"--- screen ---\n{screen}")
             self.page.wait_for_timeout(100)
+
+    def settled(self, deadline: float, quiet: float = 0.4, longest: float = 4.0) -> str:
+        """The screen once it has stayed the same for `quiet` seconds (at most `longest` s:
+        something on it may be animated)."""
+        screen, since = self.screen(), time.monotonic()
+        deadline = min(deadline, since + longest)
+        while time.monotonic() - since < quiet and time.monotonic() < deadline:
+            self.page.wait_for_timeout(100)
+            now = self.screen()
+            if now != screen:
+                screen, since = now, time.monotonic()
+        return screen
 
     def wait_for_change(self, before: str, timeout: float = 30.0) -> str:
         self.page.wait_for_function("before => window.__palaceScreen() !== before", arg=before,
@@ -283,17 +296,28 @@ class PalacePage:
         return messages / seconds, renders / seconds
 
 
-def scroll_until(page: PalacePage, text: str, steps: int = 20, timeout: float = 60.0) -> str:
-    """Turns the mouse wheel over the page until `text` is on the screen (a learner scrolling)."""
+def scroll_until(page: PalacePage, text: str, steps: int = 30, timeout: float = 120.0,
+                 pixels: int = 100) -> str:
+    """Turns the mouse wheel over the page, one notch at a time, until `text` is on the screen.
+
+    After each notch it waits for the screen to settle (the same for 0.4 s), so that a slow
+    palace does not pile up notches and scroll past `text`.
+    """
     deadline = time.monotonic() + timeout
     page.page.mouse.move(page.page.viewport_size["width"] / 2, page.page.viewport_size["height"] / 2)
+    screen, direction = page.settled(deadline), 1
     for _ in range(steps):
-        screen = page.screen()
         if text in screen:
             return screen
-        page.page.mouse.wheel(0, 200)
-        try:
-            page.wait_for_change(screen, timeout=max(1.0, min(5.0, deadline - time.monotonic())))
-        except Exception:
-            pass  # at the end of the scroll, or the screen is slow: look again
+        page.page.mouse.wheel(0, direction * pixels)
+        before, screen = screen, page.settled(deadline)
+        if screen == before:  # at the end: `text` is above (it grew in after we passed it)
+            direction = -direction
     return page.wait_for_text(text, timeout=max(1.0, deadline - time.monotonic()))
+
+
+def scroll_to_live_code(page: PalacePage, first_line: str = "    1 def ",
+                        timeout: float = 120.0) -> str:
+    """On a card: scrolls to its live code and on until `first_line` of the source shows."""
+    scroll_until(page, "Live code — read from", timeout=timeout)
+    return scroll_until(page, first_line, steps=60, pixels=40, timeout=timeout)

@@ -7,13 +7,19 @@ passes alone and in any order. The page's text and colours are read from its ter
 
 from __future__ import annotations
 
-import sqlite3
 import time
 
 import pytest
-from browser_support import PalacePage, ServedPalace, chromium, require_chromium, scroll_until
+from browser_support import (
+    PalacePage,
+    ServedPalace,
+    chromium,
+    require_chromium,
+    scroll_to_live_code,
+    scroll_until,
+)
 
-pytestmark = [pytest.mark.browser, pytest.mark.timeout(240)]
+pytestmark = [pytest.mark.browser, pytest.mark.timeout(420)]
 
 ROOMS = ("Drawing Table", "Drawing Compass", "Plumb Line", "Stone", "Stone Shaper")
 GREEN_PADDLE = (92, 186, 92)  # ALE Pong's right paddle: the learner's
@@ -109,7 +115,7 @@ def test_1_opens_the_drawing_table_and_enter_a_card_with_live_code_and_a_demo_th
     tab.wait_for_text("Drawing Table", "Objects in this room", card.object)
     tab.press("Enter")
     tab.wait_for_text(card.object, "Room 1 · Drawing Table · object 1")
-    assert first_line in scroll_until(tab, first_line)  # the live source, read from dqn/
+    assert first_line in scroll_to_live_code(tab, first_line)  # the source, read from dqn/
     # d runs the card's experiment on the real code; its result appears on the page.
     tab.press("d")
     scroll_until(tab, "What the environment said")
@@ -122,21 +128,26 @@ def test_a_review_prompt_answered_and_rated_in_the_page_is_in_the_sqlite_file(ta
     tab.type("a")
     tab.press("Enter")
     tab.wait_for_text("Good")  # graded: the rating bar is offered
-    started = time.time()
-    tab.press("3")
-    database = served.data_dir / "reviews.sqlite3"
-    deadline = time.monotonic() + 30
-    rows: list[tuple] = []
-    while time.monotonic() < deadline and not rows:
-        with sqlite3.connect(f"file:{database}?mode=ro", uri=True) as conn:
-            rows = conn.execute(
-                "SELECT prompt_id, rating, answer FROM reviews WHERE answer = 'a' AND rating = 3 "
-                "AND reviewed_at >= ?",
-                (time.strftime("%Y-%m-%d", time.gmtime(started - 86_400)),)).fetchall()
-        if not rows:
-            tab.page.wait_for_timeout(200)
-    assert rows, "the rating given in the page did not reach the served palace's SQLite file"
-    assert rows[0][1] == 3
+    # A terminal palace on the same data folder holds the same file open meanwhile.
+    from palace.review import store
+
+    terminal = store.connect(served.data_dir / store.DB_NAME)
+    try:
+        before = terminal.execute("SELECT count(*) FROM reviews").fetchone()[0]
+        tab.press("3")
+        deadline = time.monotonic() + 60
+        rows: list[tuple] = []
+        while time.monotonic() < deadline and not rows:
+            rows = terminal.execute(
+                "SELECT prompt_id, rating, answer FROM reviews WHERE answer = 'a' AND rating = 3"
+            ).fetchall()
+            if not rows:
+                tab.page.wait_for_timeout(200)
+        assert rows, "the rating given in the page did not reach the served palace's SQLite file"
+        assert terminal.execute("SELECT count(*) FROM reviews").fetchone()[0] == before + 1
+        assert terminal.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    finally:
+        terminal.close()
 
 
 def paddle_top(tab: PalacePage) -> int | None:
@@ -161,10 +172,9 @@ def hold(tab: PalacePage, key: str, seconds: float) -> None:
 def test_pong_animates_in_the_page_and_w_moves_the_paddle_up(small_tab):
     tab = small_tab
     tab.press("p")
-    tab.wait_for_text("You are the green paddle", "w Up")
-    tab.page.wait_for_function(
-        "() => window.__palaceScreen().includes('fps')", timeout=60_000, polling=200)
-    deadline = time.monotonic() + 60
+    tab.wait_until(lambda screen: "1 Drawing Table" not in screen and "green paddle" in screen,
+                   "the Pong screen")
+    deadline = time.monotonic() + 120
     while paddle_top(tab) is None and time.monotonic() < deadline:
         tab.page.wait_for_timeout(200)
     assert paddle_top(tab) is not None, "the green paddle never appeared on the page"

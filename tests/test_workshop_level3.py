@@ -18,6 +18,7 @@ def _threads(one_torch_thread):
     yield
 
 
+@pytest.mark.timeout(1500)  # two CartPole runs: ~3 min quiet, far longer on a loaded machine
 def test_cartpole_learns_with_the_reference_and_not_with_the_missing_done_mask():
     exercise = find_exercise("st-done-missing")
     assert 3 in exercise.levels

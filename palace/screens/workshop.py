@@ -33,7 +33,7 @@ class WorkshopScreen(Screen):
     """Pick an exercise, edit its file, check it, read the hints."""
 
     DEFAULT_CSS = """
-    WorkshopScreen #ws-list { width: 27; height: 1fr; }
+    WorkshopScreen #ws-list { width: 29; height: 1fr; }
     WorkshopScreen #ws-right { width: 1fr; height: 1fr; }
     WorkshopScreen #ws-detail, WorkshopScreen #ws-output, WorkshopScreen #ws-extra { height: auto; padding: 0 1; }
     WorkshopScreen #ws-output { margin-top: 1; }
@@ -45,9 +45,9 @@ class WorkshopScreen(Screen):
         Binding("c", "check", "Check", tooltip="Run the checks of this exercise"),
         Binding("e", "edit", "Edit", tooltip="Open your file in $EDITOR; it is checked after"),
         Binding("h", "hint", "Hint", tooltip="The next hint"),
-        Binding("d", "diff", "Diff", tooltip="Your file against the starting file"),
+        Binding("d", "diff", "Diff", show=False, tooltip="Your file against the starting file"),
         Binding("w", "watch", "Watch", tooltip="Check again whenever the file is saved"),
-        Binding("x", "reset", "Reset", tooltip="Back to the starting file (press twice)"),
+        Binding("x", "reset", "Reset", show=False, tooltip="Back to the starting file (press twice)"),
         Binding("o", "solution", "Solution", tooltip="The project's own code, after a pass"),
         Binding("escape", "app.pop_screen", "Back"),
         Binding("question_mark", "app.help", "Help", key_display="?"),
@@ -117,7 +117,8 @@ class WorkshopScreen(Screen):
         options.clear_options()
         for exercise in exercises:
             mark = ICONS[status(progress, exercise.id)]
-            options.add_option(Option(f"{mark} {exercise.id}", id=exercise.id))
+            options.add_option(Option(Text(f"{mark} {exercise.id}", no_wrap=True, overflow="ellipsis"),
+                                      id=exercise.id))
         if highlighted is None and self.card_id:
             highlighted = next((i for i, e in enumerate(exercises) if e.card == self.card_id), None)
         if exercises:

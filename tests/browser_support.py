@@ -174,7 +174,9 @@ class PalacePage:
         self.page.wait_for_function("window.__palace.term !== null", timeout=120_000)
 
     def close(self) -> None:
-        self.context.close()
+        if self.context is not None:
+            context, self.context = self.context, None
+            context.close()
 
     def __enter__(self) -> PalacePage:
         return self

@@ -209,10 +209,22 @@ def test_a_tab_beyond_the_session_limit_gets_a_message(tmp_path, browser):
                                               "reload this page")
                 assert "Drawing Table" not in screen
                 second.page.screenshot(path=str(tmp_path / "full.png"))
+                # The first tab's palace is unharmed.
+                first.press("1")
+                first.wait_for_text("Objects in this room")
+                # As the message says: close the other tab, reload this one, and it opens.
+                # (The slot is free once the closed tab's palace has exited: until then a
+                # reload still gets the message, and the learner reloads again.)
+                first.close()
+                for _ in range(10):
+                    second.page.reload()
+                    second.page.wait_for_function("window.__palace.term !== null")
+                    screen = second.wait_until(
+                        lambda s: "1 Drawing Table" in s or "is full" in s, "the map or the message")
+                    if "1 Drawing Table" in screen:
+                        break
+                second.wait_for_text("1 Drawing Table", "5 Stone Shaper")
             finally:
                 second.close()
-            # The first tab's palace is unharmed.
-            first.press("1")
-            first.wait_for_text("Objects in this room")
         finally:
             first.close()

@@ -79,3 +79,28 @@ def test_the_data_folder_reaches_each_tabs_palace_exactly_even_with_shell_charac
     folder = tmp_path / "my palace; rm -rf ~ $(x) 'q'"
     words = shlex.split(palace_command(folder))
     assert words == [sys.executable, "-m", "palace", "--data-dir", str(folder)]
+
+
+async def test_a_palace_that_stops_with_an_error_shows_why_in_its_tab():
+    from textual_serve.download_manager import DownloadManager
+
+    from palace.webserve import PalaceAppService
+
+    sent: list[bytes] = []
+
+    async def write_bytes(data: bytes) -> None:
+        sent.append(data)
+
+    async def nothing(*_: object) -> None:
+        return None
+
+    failing = shlex.join([sys.executable, "-c",
+                          "import sys; sys.stderr.write('palace: error: the cards are broken\\n');"
+                          " sys.exit(2)"])
+    service = PalaceAppService(failing, write_bytes=write_bytes, write_str=nothing,
+                               close=nothing, download_manager=DownloadManager())
+    await service.start(80, 24)
+    await service._task  # the process ends by itself
+    page = b"".join(sent).decode()
+    assert "The palace stopped (exit code 2)" in page
+    assert "palace: error: the cards are broken" in page

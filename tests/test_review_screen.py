@@ -186,7 +186,7 @@ async def test_i_was_right_overrules_a_wrong_verdict(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch.skip")
     async with app.run_test(size=(80, 24)) as pilot:
         screen = await _ready(pilot)
-        await pilot.press(*"four squares, then lands on the fifth", "enter")
+        await pilot.press(*"a handful of frames", "enter")
         assert screen.selected == 1 and "o I was right" in _text(screen, "#rating")
         await pilot.press("o")
         assert "right" in _text(screen, "#result") and screen.selected == 3
@@ -277,3 +277,36 @@ async def test_a_long_cloze_at_80x24_shows_its_blank_with_code_around(palace_hom
         assert box.scroll_y + 2 <= blank < box.scroll_y + box.size.height - 2
         answer = screen.query_one("#answer").region
         assert answer.bottom <= screen.query_one(Footer).region.y
+
+
+async def test_flip_cards_show_the_answer_and_the_learner_rates(palace_home):
+    app = ReviewApp(make_palace(), scope="table.hopscotch", flip=frozenset({"recall"}))
+    async with app.run_test(size=(80, 24)) as pilot:
+        screen = await _ready(pilot)
+        assert not screen.query_one("#answer").display  # a recall prompt: a flip card
+        await pilot.press("space")  # show the answer
+        assert screen.phase == "graded" and screen.selected == 3
+        assert "Answer: 4" in _text(screen, "#result") and "robot hops" in _text(
+            screen, "#result")
+        _assert_rating_bar_in_view(screen)
+        await pilot.press("2")
+        screen = await _ready(pilot)
+        assert screen.query_one("#answer").display  # the choice prompt is typed as before
+        await pilot.press("ctrl+f")  # flip mode for every kind in this sitting
+        await pilot.pause()
+        assert not screen.query_one("#answer").display
+        await pilot.press("enter", "enter")
+        await _ready(pilot)
+        await pilot.press("escape")
+        assert "Flip cards rated yourself: 2" in _text(screen, "#summary")
+    assert [r[1:] for r in _reviews()] == [(2, "self"), (3, "self")]
+
+
+def test_palace_review_flip_takes_kinds_and_refuses_unknown_ones():
+    from palace.commands.review import flip_kinds
+    from palace.errors import PalaceError
+
+    assert flip_kinds(None) is False and flip_kinds("all") is True
+    assert flip_kinds("recall, Order") == frozenset({"recall", "order"})
+    with pytest.raises(PalaceError, match="unknown prompt kind flashcard"):
+        flip_kinds("recall,flashcard")

@@ -16,6 +16,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="new prompts per day (saved for next time; default 15)")
     parser.add_argument("--retention", type=float, metavar="R",
                         help="desired retention for scheduling, 0.70–0.99 (saved; default 0.9)")
+    parser.add_argument("--flip", nargs="?", const="all", metavar="KINDS",
+                        help="flip cards, Anki's way: show the answer and rate yourself, for "
+                             "every prompt or only these kinds (e.g. recall,order); ctrl+f "
+                             "switches in the review")
+
+
+def flip_kinds(text: str | None) -> bool | frozenset[str]:
+    """--flip's value: True for every kind, or the kinds named; PalaceError on an unknown one."""
+    from palace.content import PROMPT_KINDS
+    from palace.errors import PalaceError
+
+    if text is None:
+        return False
+    if text.strip().lower() == "all":
+        return True
+    kinds = frozenset(k.strip().lower() for k in text.split(",") if k.strip())
+    unknown = sorted(kinds - set(PROMPT_KINDS))
+    if not kinds or unknown:
+        raise PalaceError(f"--flip {text!r}: unknown prompt kind {', '.join(unknown) or '(none)'}"
+                          f" (kinds: {', '.join(PROMPT_KINDS)}, or all)")
+    return kinds
 
 
 def review_scope(palace: Any, text: str) -> str:
@@ -37,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from palace.review.session import scope_prompts
 
     palace = load_palace()
+    flip = flip_kinds(getattr(args, "flip", None))
     # Open (and check) the database before the TUI starts, so a broken file is one line here.
     conn = store.connect()
     try:
@@ -51,6 +73,6 @@ def run(args: argparse.Namespace) -> int:
         conn.close()
     from palace.screens.review import ReviewApp
 
-    app = ReviewApp(palace, scope=args.scope)
+    app = ReviewApp(palace, scope=args.scope, flip=flip)
     app.run()
     return app.return_code or 0  # 1 when the app stopped on an error

@@ -156,6 +156,7 @@ class Summary:
     right: int
     seconds: float
     remaining: int
+    self_rated: int = 0  # flip cards: rated by the learner, not graded
 
 
 class ReviewSession:
@@ -175,6 +176,7 @@ class ReviewSession:
         self.answer_text = ""
         self.started = time.monotonic()
         self._shown_at = time.monotonic()
+        self.flipped = False
 
     @property
     def current(self) -> Any | None:
@@ -185,6 +187,19 @@ class ReviewSession:
         self._shown_at = time.monotonic()
         self.grade = None
         self.answer_text = ""
+        self.flipped = False
+
+    def reveal(self, view: PromptView | None = None) -> str:
+        """Flip-card mode: the answer is shown, nothing is graded, the learner rates
+        themself (recorded with verdict 'self'). Returns the answer as the grader shows it."""
+        prompt = self.current
+        if prompt is None:
+            raise PalaceError("the session has no prompt left to show")
+        context = view.grade_context if view is not None else {}
+        expected = graders.grade(prompt, "", **context).expected
+        self.grade, self.answer_text, self.flipped = None, "", True
+        self._answered_at = time.monotonic()
+        return expected
 
     def answer(self, text: str, view: PromptView | None = None) -> Grade:
         prompt = self.current
@@ -199,7 +214,7 @@ class ReviewSession:
 
     def _verdict_text(self) -> str:
         if self.grade is None:
-            return ""
+            return "self" if self.flipped else ""
         return "overridden" if self.grade.overridden else self.grade.verdict
 
     def skip(self) -> None:
@@ -285,4 +300,5 @@ class ReviewSession:
         return Summary(reviewed=len(self.rated),
                        right=sum(1 for r in self.rated if r.grade is not None and r.grade.right),
                        seconds=time.monotonic() - self.started,
-                       remaining=len(self.queue))
+                       remaining=len(self.queue),
+                       self_rated=sum(1 for r in self.rated if r.grade is None))

@@ -102,14 +102,19 @@ class ReviewScreen(Screen):
         Binding("4", "rate(4)", "Easy", show=False),
         Binding("enter", "accept", "Accept rating", show=False),
         Binding("o", "override", "I was right", show=False),
+        Binding("space", "accept", "Show / accept", show=False),
+        Binding("ctrl+f", "toggle_flip", "Flip mode", priority=True),
         Binding("u", "undo", "Undo", show=False),
         Binding("ctrl+z", "undo", "Undo", priority=True),  # works while typing, too
     ]
 
-    def __init__(self, scope: str | None = None, *, new_limit: int | None = None) -> None:
+    def __init__(self, scope: str | None = None, *, new_limit: int | None = None,
+                 flip: bool | frozenset[str] = False) -> None:
         super().__init__()
         self.scope = scope
         self.new_limit = new_limit
+        # Flip-card mode (Anki's way): True for every prompt, or the kinds named
+        self.flip: bool | frozenset[str] = flip
         self.session: ReviewSession | None = None
         self.view: PromptView | None = None
         self.phase = "loading"  # loading → asking → graded → … → done
@@ -250,6 +255,12 @@ class ReviewScreen(Screen):
         answer.focus()
         session.shown()
         self.phase = "asking"
+        if self._flips(view.prompt):
+            answer.display = False
+            self.set_focus(None)
+            self.query_one("#result", Static).update(Text(
+                "Flip card: say the answer to yourself, then Enter or space shows it "
+                "(ctrl+f: type answers again)", style="dim"))
         self.prefetch(list(session.queue[1:3]))
         if self._pending is not None:  # Enter was pressed while it was preparing
             pending, self._pending = self._pending, None
@@ -376,7 +387,40 @@ class ReviewScreen(Screen):
             if self._queued_rating is None:
                 self.notify("Your queued rating is saved.", title="Database free again")
 
+    def _flips(self, prompt: Any) -> bool:
+        return self.flip is True or (bool(self.flip) and prompt.kind in self.flip)
+
+    def action_toggle_flip(self) -> None:
+        """Flip-card mode for every kind in this sitting, or off when it was on for all."""
+        self.flip = self.flip is not True
+        self.notify("Flip cards: show the answer and rate yourself." if self.flip else
+                    "Typed answers: the grader checks them.", title="Review mode")
+        if self.phase == "asking" and self.view is not None:
+            self.show_view(self.view)
+
+    def reveal(self) -> None:
+        """Flip mode: show the answer and the story; the learner rates (Good preselected)."""
+        assert self.session is not None
+        expected = self.session.reveal(self.view)
+        self.phase = "graded"
+        self.selected = 3
+        if self.view is not None and self.view.prompt.kind != "cloze":
+            self.query_one("#lines-box").display = False
+        text = Text("Answer: ", style="bold").append(expected)
+        prompt = self.session.current
+        if prompt is not None and prompt.explain:
+            text.append("\n" + " ".join(prompt.explain.split()))
+        if self.view is not None and self.view.story:
+            text.append("\nStory: ", style="bold").append(" ".join(self.view.story.split()),
+                                                           style="italic")
+        self.query_one("#result", Static).update(text)
+        self._show_rating()
+        self.set_focus(None)
+
     def action_accept(self) -> None:
+        if self.phase == "asking" and self.view is not None and self._flips(self.view.prompt):
+            self.reveal()
+            return
         if self.phase == "graded":
             self.action_rate(self.selected)
         elif self.phase == "done":
@@ -414,10 +458,13 @@ class ReviewScreen(Screen):
         session = self.session
         assert session is not None
         summary = session.summary()
-        share = f" ({summary.right / summary.reviewed:.0%})" if summary.reviewed else ""
+        graded = summary.reviewed - summary.self_rated
+        share = f" ({summary.right / graded:.0%})" if graded else ""
         head = "All done for now." if finished else "Session ended."
         lines = [head, f"Reviewed: {summary.reviewed}", f"Right: {summary.right}{share}",
                  f"Time: {format_seconds(summary.seconds)}"]
+        if summary.self_rated:
+            lines.insert(3, f"Flip cards rated yourself: {summary.self_rated}")
         if summary.remaining:
             lines.append(f"Still waiting: {summary.remaining}")
         elif (due := session.next_due()) is not None:
@@ -444,11 +491,12 @@ class ReviewApp(OneLineCrash, App):
     TITLE = "DQN Palace"
 
     def __init__(self, palace: Any, scope: str | None = None,
-                 new_limit: int | None = None) -> None:
+                 new_limit: int | None = None, flip: bool | frozenset[str] = False) -> None:
         super().__init__()
         self.palace = palace
         self.scope = scope
         self.new_limit = new_limit
+        self.flip = flip
 
     def on_mount(self) -> None:
-        self.push_screen(ReviewScreen(self.scope, new_limit=self.new_limit))
+        self.push_screen(ReviewScreen(self.scope, new_limit=self.new_limit, flip=self.flip))

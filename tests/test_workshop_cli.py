@@ -10,7 +10,7 @@ import pytest
 
 from palace.cli import main
 from palace.workshop.files import exercise_path, write_file
-from palace.workshop.model import find_exercise
+from palace.workshop.model import find_exercise, load_exercises
 from palace.workshop.source import reference_code, start_code
 
 
@@ -25,7 +25,7 @@ def test_list_shows_every_exercise_as_new_in_route_order(capsys):
     assert code == 0
     lines = out.splitlines()
     assert lines[1].split()[1] == "dt-grayscale" and " new " in lines[1]
-    assert "0 of 22 passing" in out
+    assert f"0 of {len(load_exercises())} passing" in out
 
 
 def test_show_writes_the_starting_file_into_the_data_folder_never_the_checkout(capsys, palace_home):
@@ -115,4 +115,4 @@ def test_check_records_a_failure_then_a_pass_and_opens_the_solution(capsys, pala
 
 def test_palace_exercise_is_the_same_command(capsys):
     assert main(["exercise", "list"]) == 0
-    assert "0 of 22 passing" in capsys.readouterr().out
+    assert f"0 of {len(load_exercises())} passing" in capsys.readouterr().out

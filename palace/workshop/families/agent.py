@@ -237,3 +237,43 @@ def reduce_epsilon_cases() -> list[Case]:
         Case("exponential, one episode from 0.995", on(0.995, 300, 1, **exponential)),
         Case("exponential at the floor stays there", on(0.1, 9_000, 4_000, **exponential)),
     ]
+
+
+# ---------------------------------------------------------------- the episode's reward sum
+@family("dqn.agent:AgentDQN.run", plug=patch_method(AgentDQN, "run"))
+def run_cases() -> list[Case]:
+    def cartpole(episodes: int, epsilon: float = 0.0, seed: int | None = 3, coin_seed: int | None = None,
+                 watch: bool = False):
+        def run(fn):
+            from dqn.envs import make_env
+
+            agent = make_agent(0)
+            env = make_env(agent.config)
+            env.reset(seed=11)  # where a run without a seed goes on from
+            calls: list[int] = []
+            coin = random.Random(coin_seed) if coin_seed is not None else None
+            try:
+                returns = fn(agent, env, episodes, epsilon, seed, coin,
+                             (lambda e: calls.append(1)) if watch else None)
+            finally:
+                env.close()
+            return {"returns": returns, "watch calls": len(calls)} if watch else returns
+        return run
+
+    def signed(episodes: int, seed: int):
+        def run(fn):
+            from palace.workshop.probes import ProbeEnv
+
+            torch.manual_seed(seed)
+            agent = AgentDQN(small_config(seed=seed), (1,), 1, device="cpu")
+            return fn(agent, ProbeEnv(2, random_sign=True), episodes, 0.0, seed, None, None)
+        return run
+
+    return [
+        Case("3 greedy CartPole episodes from seed 3 (a reward of 1 per step)", cartpole(3)),
+        Case("ε = 0.5 with the coin given", cartpole(2, 0.5, 4, coin_seed=2)),
+        Case("rewards of −1 and +1: a probe game, 6 episodes", signed(6, 1)),
+        Case("watch_first: after the reset and every step of episode 1 only", cartpole(2, watch=True)),
+        Case("no seed: the env goes on from where it was", cartpole(2, seed=None)),
+        Case("0 episodes: an empty list", cartpole(0)),
+    ]

@@ -83,3 +83,44 @@ def sample_positions_cases() -> list[Case]:
         Case("a batch larger than what is stored", lambda fn: too_many(fn),
              lambda expected, got: got),
     ]
+
+
+# ---------------------------------------------------------------- the frame buffer's stacks
+def _episodes_buffer(lengths: tuple[int, ...], size: int = 64, stack: int = 4):
+    """A FrameReplayBuffer holding whole episodes of distinct 3x3 frames, stacked as at reset."""
+    from dqn.replay import Experience
+    from dqn.replay_frames import FrameReplayBuffer
+
+    buffer = FrameReplayBuffer(size, (3, 3), stack, batch_size=4, seed=0)
+    value = 0
+    for length in lengths:
+        frames = [torch.full((3, 3), value + i, dtype=torch.uint8) for i in range(length + 1)]
+        value += length + 1
+        window = [frames[0]] * stack  # the reset state: the first frame repeated
+        for t in range(length):
+            state = torch.stack(window)
+            window = window[1:] + [frames[t + 1]]
+            buffer.store(Experience(state, 0, 0.0, torch.stack(window), t == length - 1))
+    return buffer
+
+
+def _stacks_of(lengths: tuple[int, ...], size: int = 64, next_states: bool = False):
+    def run(fn):
+        buffer = _episodes_buffer(lengths, size)
+        slots = torch.nonzero(buffer.valid).squeeze(1)
+        if next_states:
+            slots = (slots + 1) % buffer.size
+        return fn(buffer, slots)
+    return run
+
+
+@family("dqn.replay_frames:FrameReplayBuffer._stacks")
+def frame_stacks_cases() -> list[Case]:
+    return [
+        Case("one episode of 6 steps: every state's 4 frames", _stacks_of((6,))),
+        Case("two episodes: the second one's first states are padded with its own first frame",
+             _stacks_of((5, 4))),
+        Case("the next states of two episodes", _stacks_of((5, 4), next_states=True)),
+        Case("three short episodes (2 steps each)", _stacks_of((2, 2, 2))),
+        Case("a buffer that wrapped around (size 12, 3 episodes)", _stacks_of((5, 6, 4), size=12)),
+    ]

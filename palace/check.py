@@ -312,9 +312,12 @@ class _Checker:
                                       not 0 <= tolerance < 0.5):
             self.add(shown, at("tolerance"), f"{where}: tolerance is a relative tolerance "
                      "0 <= t < 0.5 for a recall or predict number")
-        right = [a for a in (prompt.get("answers") or []) + [prompt.get("fragment") or ""]
-                 + (accept or []) if isinstance(a, str)]
-        for trap in traps or []:
+        def listed(value: Any) -> list[Any]:  # a wrong type is the loader's to report
+            return value if isinstance(value, list) else []
+
+        right = [a for a in listed(prompt.get("answers")) + [prompt.get("fragment") or ""]
+                 + listed(accept) if isinstance(a, str)]
+        for trap in listed(traps):
             if not isinstance(trap, str) or not trap.strip():
                 self.add(shown, at("traps"), f"{where}: a trap is blank")
             elif normalise_text(trap) in {normalise_text(a) for a in right}:

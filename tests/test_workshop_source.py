@@ -86,3 +86,19 @@ def test_palace_check_refuses_a_card_of_another_room(tmp_path):
     issues = []
     check_workshop(root, load_palace(root), issues, run_levels=False)
     assert any("card 'plumb-line.kaa' is in room 'plumb-line', not 'stone'" in str(i) for i in issues)
+
+
+def test_a_foreign_content_folder_gets_static_checks_and_none_of_its_code_runs(tmp_path):
+    root = tmp_path / "content"
+    shutil.copytree(content_root(), root)
+    marker = tmp_path / "ran"
+    path = root / "workshop" / "stone.toml"
+    text = path.read_text(encoding="utf-8")
+    old = 'replace = "y = rewards + self.config.gamma * next_q"'
+    assert old in text
+    evil = f'replace = "y = rewards; open({str(marker)!r}, \\"w\\")"'
+    path.write_text(text.replace(old, evil), encoding="utf-8")
+    issues = []
+    assert check_workshop(root, load_palace(root), issues) == len(load_exercises())
+    assert issues == []
+    assert not marker.exists()

@@ -8,7 +8,9 @@ bug: its starting file differs from the reference only by the bug).
 
 `run_trusted` runs code made from the project's own source (the reference, the starting file)
 in this process, plugging it in and undoing the plug afterwards. A learner's file never goes
-through it: that is `runner.run_check`, in a child process.
+through it: that is `runner.run_check`, in a child process. A repair's `replace` text is code,
+so level 1 runs only for the palace's own content folder: another folder checked with
+`palace check --content DIR` gets every static check and runs nothing of its own.
 """
 
 from __future__ import annotations
@@ -70,6 +72,15 @@ def check_workshop(root: Path, palace: Palace | None, issues: list[Issue],
 
     if not any((root / "workshop").glob("*.toml")):
         return 0  # a palace without exercises (a fixture): nothing to check
+    from palace.content import content_root
+
+    # A repair's `replace` text is code: run the levels only for the palace's own content, never
+    # for a folder given with `palace check --content` (its exercises get the static checks).
+    try:
+        own = root.resolve() == content_root().resolve()
+    except Exception:  # noqa: BLE001 - no content of our own found: treat the folder as foreign
+        own = False
+    run_levels = run_levels and own
     exercises = parse_workshop(root / "workshop", issues)
     per_room: dict[str, int] = {}
     known = set(known_functions())

@@ -162,7 +162,8 @@ async def test_a_letter_that_is_not_an_option_is_asked_again(palace_home):
         await pilot.press("e", "enter")  # three options: a–c
         assert screen.phase == "asking" and "not one of the options" in _text(screen, "#result")
         assert not screen.query_one("#rating").display
-        await pilot.press("backspace", _letter_of(screen, "the last"), "enter")
+        assert screen.query_one("#answer").value == ""  # ready for the real answer
+        await pilot.press(_letter_of(screen, "the last"), "enter")
         assert screen.phase == "graded" and "right" in _text(screen, "#result")
         await pilot.press("enter")
         await _ready(pilot)

@@ -286,6 +286,9 @@ class ReviewScreen(Screen):
             grade = self.session.answer(value, self.view)
         except AskAgain as exc:  # not an answer (a letter that is no option): ask again
             self.query_one("#result", Static).update(Text(f"? {exc}", style="bold yellow"))
+            answer = self.query_one("#answer", Input)
+            answer.value = ""  # the message quotes it; the box is ready for the real answer
+            answer.focus()
             return
         self._show_graded(grade)
 

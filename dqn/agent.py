@@ -44,6 +44,8 @@ class AgentDQN:
     def __init__(self, config: Config, obs_shape: tuple[int, ...], n_actions: int,
                  device: torch.device | str | None = None) -> None:
         self.config = config
+        # Process-wide torch settings this agent changes, put back by `close()`.
+        self._torch_threads_before = torch.get_num_threads()
         if config.torch_threads > 0:
             # Process-wide; the thread pool for a small MLP costs more than it gains.
             torch.set_num_threads(config.torch_threads)
@@ -411,6 +413,15 @@ class AgentDQN:
                     break
             returns.append(total)
         return returns
+
+    def close(self) -> None:
+        """Finish the update in flight, let the learner thread go, and put back the process's
+        torch settings (intra-op threads; the denormal flag of this thread, off by default)."""
+        if self._learner is not None:
+            self._learner.close()
+        torch.set_num_threads(self._torch_threads_before)
+        if self._flush_denormal:
+            torch.set_flush_denormal(False)
 
     # ---- resume ----
     def rng_state(self) -> list[Any]:

@@ -218,7 +218,8 @@ class TrainingSession:
         return SaveEvent(BEST, path, self.agent.step, self.finished_episodes)
 
     def close(self) -> None:
-        """Close the envs (training and evaluation)."""
+        """Close the envs (training and evaluation) and the agent (its thread, torch settings)."""
+        self.agent.close()
         self.env.close()
         if self.eval_env is not None:
             self.eval_env.close()
@@ -290,6 +291,7 @@ def prefer_one_cpu_thread(agent: AgentDQN) -> None:
     On a busy 2-core CPU, torch's worker threads spin and made training far slower (measured
     under load: CartPole 108 s vs 5.6 s for 3,000 steps; Nature-CNN batch-32 updates 48 s vs
     7 s). `torch_threads` in the config (`--set torch_threads=N`) or OMP_NUM_THREADS wins.
+    The agent's `close()` puts the thread count back.
     """
     if (agent.device.type == "cpu" and getattr(agent.config, "torch_threads", 0) == 0
             and "OMP_NUM_THREADS" not in os.environ):

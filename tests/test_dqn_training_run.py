@@ -189,3 +189,18 @@ def test_the_run_clock_goes_on_across_a_resume(tmp_path, one_torch_thread):
     assert resumed.wall_offset is not None and 0 < resumed.wall_offset <= trained
     assert resumed.wall_time() >= resumed.wall_offset
     resumed.close()
+
+
+def test_closing_a_session_puts_torch_settings_back(tmp_path):
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)  # not the run's 1, so the check bites whatever ran before
+    threads = 2
+    config = get_preset("cartpole").with_overrides({"total_steps": "120", "learning_starts": "40",
+                                                    "torch_threads": "1", "overlap": "true"})
+    session = new_session(config, tmp_path)
+    _play(session)
+    assert torch.get_num_threads() == 1  # the run's own setting, process-wide
+    session.close()
+    assert torch.get_num_threads() == threads
+    assert session.agent._learner._executor is None  # the learner thread is gone
+    torch.set_num_threads(before)

@@ -159,14 +159,19 @@ def paddle_top(tab: PalacePage) -> int | None:
     return min(y for x, y in cells if x >= right - 1)
 
 
-def hold(tab: PalacePage, key: str, seconds: float) -> None:
-    """A held key, as a browser sends it: a press, then repeats (about 30 a second)."""
+def hold_until(tab: PalacePage, key: str, done, seconds: float) -> int | None:
+    """Holds `key` as a browser sends a held key (a press, then about 30 repeats a second)
+    until `done(paddle top row)` or `seconds` pass; returns the paddle's last top row."""
     tab.page.evaluate("window.__palace.term.focus()")
     end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        tab.page.keyboard.down(key)
-        tab.page.wait_for_timeout(33)
+    top = paddle_top(tab)
+    while time.monotonic() < end and not (top is not None and done(top)):
+        for _ in range(10):
+            tab.page.keyboard.down(key)
+            tab.page.wait_for_timeout(33)
+        top = paddle_top(tab)
     tab.page.keyboard.up(key)
+    return top
 
 
 def test_pong_animates_in_the_page_and_w_moves_the_paddle_up(small_tab):
@@ -180,20 +185,23 @@ def test_pong_animates_in_the_page_and_w_moves_the_paddle_up(small_tab):
     assert paddle_top(tab) is not None, "the green paddle never appeared on the page"
     # It animates: the page keeps receiving and drawing new frames (bench/browser_shots.py
     # measures the rate; on a loaded machine this only asks for a moving picture).
-    seen = set()
-    for _ in range(20):
+    # Between points the ball is gone and nothing moves for a while: look for up to 40 s.
+    seen, looks, deadline = set(), 0, time.monotonic() + 40
+    while len(seen) < 5 and time.monotonic() < deadline:
         seen.add(tab.colours())
+        looks += 1
         tab.page.wait_for_timeout(100)
     messages, renders = tab.rates(1.0)
     assert len(seen) >= 5 and messages >= 2 and renders >= 2, (
-        f"Pong barely moves: {len(seen)} different pictures in 20 looks, "
+        f"Pong barely moves: {len(seen)} different pictures in {looks} looks, "
         f"{messages:.1f} messages/s, {renders:.1f} draws/s")
-    hold(tab, "s", 1.5)
-    low = paddle_top(tab)
-    hold(tab, "w", 1.5)
-    high = paddle_top(tab)
-    assert low is not None and high is not None
-    assert high <= low - 3, f"w did not move the paddle up: top row {low} → {high}"
+    # Down a little first (room to go up), then w until it has risen 3 rows: on a loaded
+    # machine the game runs slowly, so both wait for the paddle, not for a fixed time.
+    start = paddle_top(tab)
+    low = hold_until(tab, "s", lambda top: top >= start + 3, seconds=10)
+    assert low is not None
+    high = hold_until(tab, "w", lambda top: top <= low - 3, seconds=40)
+    assert high is not None and high <= low - 3, f"w did not move the paddle up: top row {low} → {high}"
     tab.press("q")
     tab.wait_for_text("1 Drawing Table", "⏎ Open")
 

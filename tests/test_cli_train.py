@@ -231,3 +231,34 @@ def test_help_lists_every_hyperparameter_with_its_help(capsys):
     for key, text in Config.help_lines():
         assert f"  {key} " in out, key
         assert " ".join(text.split()[:3]) in " ".join(out.split()), key
+
+
+def test_a_full_disk_says_what_was_kept(capsys, tmp_path, monkeypatch):
+    """The disk fills after the first `last`: one line naming the file, the step and what is kept."""
+    import errno
+
+    import dqn.training as training
+    from palace.cli import main
+
+    real_save = training.save_checkpoint
+    saves = []
+
+    def save_then_fill(path, *args, **kwargs):
+        if saves:  # fault injection: the second write finds the disk full
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        saves.append(path)
+        return real_save(path, *args, **kwargs)
+
+    monkeypatch.setattr(training, "save_checkpoint", save_then_fill)
+    monkeypatch.setattr(training, "LAST_EVERY_S", 0.0)
+    run = tmp_path / "run"
+    code = main(["train", "--preset", "cartpole", "--steps", "400", "--run-dir", str(run),
+                 "--set", "learning_starts=50"])
+    err = [line for line in capsys.readouterr().err.splitlines() if line.startswith("palace:")]
+    assert code == 2 and len(err) == 1
+    assert "No space left on device" in err[0] and str(run / "last") in err[0]
+    assert "is kept" in err[0] and f"--resume {run}" in err[0]
+    from dqn.checkpoint import load_checkpoint
+
+    kept = load_checkpoint(run / "last")  # the last good `last` is whole and loads
+    assert f"from step {kept['step']} is kept" in err[0]

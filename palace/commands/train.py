@@ -341,8 +341,10 @@ def run(args: argparse.Namespace) -> int:
             run_dir.rmdir()  # made by the write check a moment ago; leave nothing behind
         raise PalaceError(str(exc)) from None
     agent = session.agent
-    (run_dir / "config.json").write_text(json.dumps(config.to_dict(), indent=2) + "\n",
-                                         encoding="utf-8")
+    from palace.paths import write_file
+
+    text = (json.dumps(config.to_dict(), indent=2) + "\n").encode("utf-8")
+    write_file(run_dir / "config.json", lambda fh: fh.write(text), "the run's config.json")
     by_steps = config.total_steps > 0
     total = config.total_steps if by_steps else config.episodes
     unit = "steps" if by_steps else "episodes"
@@ -371,56 +373,66 @@ def run(args: argparse.Namespace) -> int:
     best_saves = 0
     eval_log = EvalLog(run_dir / "eval.csv", keep_steps=agent.step if plan.resume else 0) \
         if config.eval_interval > 0 else None
-    with _StopRequest() as stop, MetricsLog(metrics_path, keep_episodes=session.finished_episodes
-                                            if plan.resume else 0) as log, progress:
-        # One clock for both logs: the run's training time, kept in `last` (an older
-        # checkpoint without it: the time of the last episode row kept).
-        if session.wall_offset is None:
-            session.wall_offset = log.wall_offset
-        log.wall_offset = 0.0
-        if eval_log is not None:
-            eval_log.wall_offset = 0.0
-        task = progress.add_task(unit, total=total, completed=done_so_far, **fields)
-        fill_task = None
-        for event in session.events(stop):
-            if isinstance(event, StepEvent):
-                if event.loss is not None:
-                    fields["loss"] = _fmt(event.loss)
-                if event.step % 25 == 0:  # the bar redraws ~10×/s anyway; spare the updates
-                    now = time.monotonic()
-                    if now - speed_mark[0] >= 1.0:
-                        fields["sps"] = f"{(event.step - speed_mark[1]) / (now - speed_mark[0]):.0f}"
-                        speed_mark = (now, event.step)
-                    fields.update(eps=f"{event.epsilon:.3f}", frames=event.frames)
-                    progress.update(task, completed=event.step if by_steps else None, **fields)
-            elif isinstance(event, EpisodeEvent):
-                log.write(event, session.wall_time())
-                fields.update(reward=_fmt(event.total_reward, ".1f"), eps=f"{event.epsilon:.3f}",
-                              frames=event.frames)
-                progress.update(task, completed=event.step if by_steps else event.episode,
-                                **fields)
-                if not console.is_terminal and event.episode % config.log_interval == 0:
-                    # No live bar without a terminal (CI, nohup, a pipe): a line now and then.
-                    console.print(f"episode {event.episode} · step {event.step} · reward "
-                                  f"{event.total_reward:g} · loss {_fmt(event.mean_loss)} · "
-                                  f"ε {event.epsilon:.3f} · frames {event.frames}",
-                                  highlight=False)
-            elif isinstance(event, EvalEvent):
-                if eval_log is not None:
-                    eval_log.write(event, session.wall_time())
-                wins = sum(r > 0 for r in event.returns)
-                console.print(f"evaluation at step {event.step}: mean return {event.mean:.2f} ± "
-                              f"{event.std:.2f} over {len(event.returns)} episodes at ε = "
-                              f"{event.epsilon:g} ({wins} won, {len(event.returns) - wins} not; "
-                              f"{event.seconds:.0f} s)", highlight=False)
-            elif isinstance(event, FillEvent):
-                if fill_task is None:
-                    fill_task = progress.add_task("fill", total=event.target, **fields)
-                progress.update(fill_task, completed=event.done)
-            elif isinstance(event, SaveEvent):
-                best_saves += event.kind == "best"
-                if event.kind == "last" and metrics_path.stat().st_size > 0:
-                    _plot(plot_metrics, metrics_path, png_path, config.preset)
+    last_saved: list[int | None] = [session.agent.step if plan.resume else None]
+    try:
+        with _StopRequest() as stop, MetricsLog(metrics_path, keep_episodes=session.finished_episodes
+                                                if plan.resume else 0) as log, progress:
+            # One clock for both logs: the run's training time, kept in `last` (an older
+            # checkpoint without it: the time of the last episode row kept).
+            if session.wall_offset is None:
+                session.wall_offset = log.wall_offset
+            log.wall_offset = 0.0
+            if eval_log is not None:
+                eval_log.wall_offset = 0.0
+            task = progress.add_task(unit, total=total, completed=done_so_far, **fields)
+            fill_task = None
+            for event in session.events(stop):
+                if isinstance(event, StepEvent):
+                    if event.loss is not None:
+                        fields["loss"] = _fmt(event.loss)
+                    if event.step % 25 == 0:  # the bar redraws ~10×/s anyway; spare the updates
+                        now = time.monotonic()
+                        if now - speed_mark[0] >= 1.0:
+                            fields["sps"] = f"{(event.step - speed_mark[1]) / (now - speed_mark[0]):.0f}"
+                            speed_mark = (now, event.step)
+                        fields.update(eps=f"{event.epsilon:.3f}", frames=event.frames)
+                        progress.update(task, completed=event.step if by_steps else None, **fields)
+                elif isinstance(event, EpisodeEvent):
+                    log.write(event, session.wall_time())
+                    fields.update(reward=_fmt(event.total_reward, ".1f"), eps=f"{event.epsilon:.3f}",
+                                  frames=event.frames)
+                    progress.update(task, completed=event.step if by_steps else event.episode,
+                                    **fields)
+                    if not console.is_terminal and event.episode % config.log_interval == 0:
+                        # No live bar without a terminal (CI, nohup, a pipe): a line now and then.
+                        console.print(f"episode {event.episode} · step {event.step} · reward "
+                                      f"{event.total_reward:g} · loss {_fmt(event.mean_loss)} · "
+                                      f"ε {event.epsilon:.3f} · frames {event.frames}",
+                                      highlight=False)
+                elif isinstance(event, EvalEvent):
+                    if eval_log is not None:
+                        eval_log.write(event, session.wall_time())
+                    wins = sum(r > 0 for r in event.returns)
+                    console.print(f"evaluation at step {event.step}: mean return {event.mean:.2f} ± "
+                                  f"{event.std:.2f} over {len(event.returns)} episodes at ε = "
+                                  f"{event.epsilon:g} ({wins} won, {len(event.returns) - wins} not; "
+                                  f"{event.seconds:.0f} s)", highlight=False)
+                elif isinstance(event, FillEvent):
+                    if fill_task is None:
+                        fill_task = progress.add_task("fill", total=event.target, **fields)
+                    progress.update(fill_task, completed=event.done)
+                elif isinstance(event, SaveEvent):
+                    best_saves += event.kind == "best"
+                    if event.kind == "last":
+                        last_saved[0] = event.step
+                    if event.kind == "last" and metrics_path.stat().st_size > 0:
+                        _plot(plot_metrics, metrics_path, png_path, config.preset)
+    except OSError as exc:  # a full disk, a folder gone: say what is kept
+        where = exc.filename or run_dir
+        kept = (f"{run_dir / 'last'} from step {last_saved[0]} is kept; free the space and "
+                f"continue with: palace train --resume {run_dir}" if last_saved[0] is not None
+                else "nothing was saved yet")
+        raise PalaceError(f"{where}: {exc.strerror or exc} at step {agent.step}; {kept}") from None
     if eval_log is not None:
         eval_log.close()
     _plot(plot_metrics, metrics_path, png_path, config.preset)

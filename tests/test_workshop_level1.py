@@ -19,6 +19,7 @@ def _threads(one_torch_thread):
     yield
 
 
+@pytest.mark.slow  # 24 exercises, two runs each: palace check runs the same in one go
 @pytest.mark.parametrize("exercise", EXERCISES, ids=lambda e: e.id)
 def test_the_reference_passes_and_the_starting_file_fails_level_1(exercise):
     reference = run_trusted(exercise, reference_code(exercise), 1)

@@ -71,6 +71,12 @@ def test_installed_wheel_finds_its_own_content(tmp_path: Path) -> None:
     assert Path(package_file).is_relative_to(site)
     assert Path(root) == site / "palace" / "_content"
 
-    checked = _run([sys.executable, "-m", "palace", "check"], cwd=elsewhere, env=env)
+    # The fixture's cards name code in the test module fixture_code, outside the project's
+    # packages, which content may not name: allow it in this one process, as the fixture
+    # tests do with monkeypatch.
+    checked = _run([sys.executable, "-c", "import sys, palace.content as c; "
+                    "c.CODE_PACKAGES = (*c.CODE_PACKAGES, 'fixture_code'); "
+                    "from palace.cli import main; sys.exit(main(['check']))"],
+                   cwd=elsewhere, env=env)
     assert checked.returncode == 0, checked.stdout + checked.stderr
     assert checked.stdout.strip() == "1 room, 6 cards, 18 prompts: ok"

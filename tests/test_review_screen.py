@@ -311,3 +311,18 @@ def test_palace_review_flip_takes_kinds_and_refuses_unknown_ones():
     assert flip_kinds("recall, Order") == frozenset({"recall", "order"})
     with pytest.raises(PalaceError, match="unknown prompt kind flashcard"):
         flip_kinds("recall,flashcard")
+
+
+async def test_a_graded_cloze_at_80x24_shows_the_story_without_scrolling(palace_home):
+    from palace.content import load_palace
+
+    app = ReviewApp(load_palace(), scope="plumb-line.swallowed-five.cloze-done")
+    async with app.run_test(size=(80, 24)) as pilot:
+        screen = await _ready(pilot)
+        await pilot.press(*"done: int", "enter")
+        await pilot.pause()
+        await pilot.pause()
+        assert "wrong" in _text(screen, "#result") and "Story:" in _text(screen, "#result")
+        assert "▁" in _text(screen, "#lines")  # the blank's line stays in view
+        assert screen.query_one("#review-body").max_scroll_y == 0
+        _assert_rating_bar_in_view(screen)

@@ -183,6 +183,9 @@ class ReviewScreen(Screen):
         self.query_one("#result", Static).update("")
         self.query_one("#rating", Static).display = False
         self.query_one("#lines-box").display = True
+        self.query_one("#lines-box").styles.max_height = 12
+        for selector in ("#question", "#result"):
+            self.query_one(selector).styles.margin = (1, 0, 0, 0)
         self._show_cue(prompt)
         self.query_one("#question", Static).update(Text(prompt.question))
         self.query_one("#lines", Static).update("")
@@ -298,12 +301,24 @@ class ReviewScreen(Screen):
         answer = self.query_one("#answer", Input)
         answer.disabled = True
         answer.display = False  # the answer is repeated in the verdict: room for the story
-        if self.view is not None and self.view.prompt.kind != "cloze":
-            self.query_one("#lines-box").display = False  # room for the verdict and story
+        self._fold_lines()
         self.query_one("#result", Static).update(self._result_text(grade))
         self._show_rating()
         self.set_focus(None)
         self.query_one("#review-body", VerticalScroll).scroll_to(y=0, animate=False)
+
+    def _fold_lines(self) -> None:
+        """Room for the verdict and the story: options and items go (the verdict names the
+        answer); a cloze keeps only the blank's line and one line either side."""
+        for selector in ("#question", "#result"):  # the blank rows go first
+            self.query_one(selector).styles.margin = (0, 0, 0, 0)
+        box = self.query_one("#lines-box", VerticalScroll)
+        if self.view is None or self.view.prompt.kind != "cloze":
+            box.display = False
+            return
+        blank = next((i for i, line in enumerate(self.view.lines) if CLOZE_BLANK in line), 0)
+        box.styles.max_height = 3
+        self.call_after_refresh(box.scroll_to, y=max(0, blank - 1), animate=False)
 
     def action_override(self) -> None:
         """"I was right": the answer counts as right; the learner still picks the rating."""
@@ -407,8 +422,7 @@ class ReviewScreen(Screen):
         expected = self.session.reveal(self.view)
         self.phase = "graded"
         self.selected = 3
-        if self.view is not None and self.view.prompt.kind != "cloze":
-            self.query_one("#lines-box").display = False
+        self._fold_lines()
         text = Text("Answer: ", style="bold").append(expected)
         prompt = self.session.current
         if prompt is not None and prompt.explain:

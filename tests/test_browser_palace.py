@@ -59,6 +59,15 @@ def tab(served, browser):
 
 
 @pytest.fixture
+def tall_tab(served, browser):
+    page = open_tab(served, browser, (1280, 2000))  # a tall window: a card needs less scrolling
+    try:
+        yield page
+    finally:
+        page.close()
+
+
+@pytest.fixture
 def small_tab(served, browser):
     page = open_tab(served, browser, (910, 590))  # about 100x32 cells
     try:
@@ -105,7 +114,8 @@ def test_the_page_resizes_with_the_window(tab):
     tab.wait_until(whole_at_80x24, "the map redrawn whole at 80x24")
 
 
-def test_1_opens_the_drawing_table_and_enter_a_card_with_live_code_and_a_demo_that_runs(tab):
+def test_1_opens_the_drawing_table_and_enter_a_card_with_live_code_and_a_demo_that_runs(tall_tab):
+    tab = tall_tab
     from palace.content import load_palace
     from palace.live_code import live_source
 

@@ -506,6 +506,9 @@ class ReviewApp(OneLineCrash, App):
     """`palace review`: the palace opened straight on a review sitting."""
 
     TITLE = "DQN Palace"
+    # The same footer label as the palace and `palace play` ("^p Commands", not Textual's
+    # "palette").
+    BINDINGS = [Binding("ctrl+p", "command_palette", "Commands", show=False)]
 
     def __init__(self, palace: Any, scope: str | None = None,
                  new_limit: int | None = None, flip: bool | frozenset[str] = False) -> None:

@@ -95,3 +95,20 @@ async def test_every_screen_fits_and_redraws_on_resize(app, size):
         await pilot.pause()
         for box in app.screen.query(RoomBox):
             assert box.region.right <= other[0] and box.region.bottom <= other[1] - 1
+
+
+
+@pytest.mark.parametrize(("mode", "listed", "absent"), [
+    ("play", {"w", "s"}, {"plus", "minus"}),
+    ("watch", {"plus", "minus"}, {"w", "s"}),
+])
+async def test_pong_help_lists_only_the_keys_of_its_mode(app, mode, listed, absent):
+    # Help reads the screen's check_action: the other mode's keys do nothing there, so they
+    # are not offered (the footer hides them the same way).
+    from palace.screens.help import screen_keys
+    from palace.screens.play import PlayScreen
+
+    async with app.run_test(size=(100, 32)):
+        keys = {key for _, _, key in screen_keys(PlayScreen(mode=mode))}
+    assert listed <= keys and not absent & keys
+    assert {"q", "escape", "space", "r"} <= keys  # the keys of both modes stay

@@ -24,6 +24,8 @@ def screen_keys(screen: Screen) -> list[tuple[str, str, str]]:
     seen: set[str] = set()
     for item in type(screen).BINDINGS:
         binding = item if isinstance(item, Binding) else Binding(*item)
+        if screen.check_action(binding.action, ()) is False:
+            continue  # a key the screen ignores now (Pong's other mode): not listed
         for key in binding.key.split(","):
             key = key.strip()
             if key in seen:

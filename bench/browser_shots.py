@@ -70,7 +70,7 @@ def main() -> int:
             page.fit_to(cols, rows)
             page.wait_for_text("1 Drawing Table", "⏎ Open")
             page.press("p")
-            page.wait_for_text("You are the green paddle")
+            page.wait_for_text("green paddle")
             deadline = time.monotonic() + 120
             while not page.cells_with_colour(GREEN_PADDLE, 30) and time.monotonic() < deadline:
                 page.page.wait_for_timeout(200)

@@ -113,7 +113,16 @@ def test_the_palace_command_opens_the_map_in_a_terminal_and_q_quits(palace_home)
         assert b"Stone Shaper" in seen, seen[-500:]
         assert b"Drawing Table" in seen
         os.write(master, b"q")
-        status = proc.wait(timeout=20)
+        # Keep reading while the app shuts down: it writes its last frames and the terminal
+        # reset as it goes, and a pty nobody drains blocks a writer once its buffer is full.
+        deadline = time.monotonic() + 60
+        while proc.poll() is None and time.monotonic() < deadline:
+            if select.select([master], [], [], 0.1)[0]:
+                try:
+                    seen += os.read(master, 65536)
+                except OSError:  # the app closed the terminal
+                    break
+        status = proc.wait(timeout=10)
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -88,16 +88,23 @@ def _series(block: Series, width: int) -> RenderableType:
     plot.clear_figure()
     plot.plotsize(width, PLOT_HEIGHT)
     plot.theme("clear")
-    draw_series(plot, block)
+    draw_series(plot, block, canvas_rows=PLOT_HEIGHT - 5)  # less title and x axis rows
     chart = plot.build()
     plot.clear_figure()
     return RichText.from_ansi(chart)
 
 
-def draw_series(plot: Any, block: Series) -> None:
-    """Draw a Series on a plotext figure: the `plotext` module here, a PlotextPlot's `plt` in the TUI."""
+def draw_series(plot: Any, block: Series, canvas_rows: int | None = None) -> None:
+    """Draw a Series on a plotext figure: the `plotext` module here, a PlotextPlot's `plt` in the TUI.
+
+    With `canvas_rows` (the rows the data gets), the y axis leaves room above the data for
+    the legend, so it is never drawn over the lines.
+    """
     for name, values in block.lines.items():
         plot.plot(list(block.x), list(values), label=name, marker="braille")
+    limits = legend_headroom(block, canvas_rows) if canvas_rows else None
+    if limits is not None:
+        plot.ylim(*limits)
     middle = (min(block.x) + max(block.x)) / 2 if block.x else 0.0
     for x, label in block.marks:
         plot.vline(x)
@@ -110,6 +117,21 @@ def draw_series(plot: Any, block: Series) -> None:
         plot.xlabel(block.x_label)
     if block.y_label:
         plot.ylabel(block.y_label)
+
+
+def legend_headroom(series: Series, canvas_rows: int) -> tuple[float, float] | None:
+    """y limits with room above the data for plotext's legend (top left, one row per line).
+
+    Without it the legend is drawn over the lines (a falling ε curve starts right under it).
+    """
+    values = [v for line in series.lines.values() for v in line if v == v]  # no NaN
+    if not values or not series.lines:
+        return None
+    low, high = min(values), max(values)
+    span = (high - low) or abs(high) or 1.0
+    rows = len(series.lines)
+    free = (rows + 0.5) / max(1, canvas_rows - rows)
+    return low, high + free * span
 
 
 def _top(block: Series) -> float:

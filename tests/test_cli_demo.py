@@ -110,3 +110,15 @@ def test_a_real_room_demo_prints(capsys) -> None:
     assert demos, "the Drawing Compass has demos"
     assert main(["demo", "2", demos[0].name]) == 0
     assert demos[0].title in capsys.readouterr().out
+
+
+def test_a_headless_plot_keeps_its_legend_off_the_data():
+    # The y axis leaves the legend's rows above the data (palace demo and the TUI alike).
+    from palace.demos.blocks import Series
+    from palace.render import legend_headroom
+
+    series = Series(x=[0, 1, 2], lines={"a": [1.0, 0.5, 0.0], "b": [0.9, 0.4, 0.1]})
+    low, high = legend_headroom(series, canvas_rows=10)
+    rows_per_unit = 10 / (high - low)
+    # The two legend rows fit between the highest value, 1.0, and the top.
+    assert low == 0.0 and (high - 1.0) * rows_per_unit >= 2

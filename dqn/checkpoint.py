@@ -119,9 +119,16 @@ def save_checkpoint(
     extra: Mapping[str, Any] | None = None,
 ) -> Path:
     """Save `agent` (networks, optimizer, counters, ε) and `config` atomically to `path`."""
+    payload = _payload(agent, config, obs_shape, n_actions, agent.state_dict(), extra)
+    return write_atomic(path, payload)
+
+
+def _payload(agent: AgentDQN, config: Config, obs_shape: tuple[int, ...], n_actions: int,
+             agent_state: Mapping[str, Any], extra: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The checkpoint dict around one agent state (the layout in this module's docstring)."""
     import torch
 
-    payload = {
+    return {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "config": config.to_dict(),
@@ -131,10 +138,9 @@ def save_checkpoint(
         # str(): torch.__version__ is a TorchVersion object, which weights_only loading refuses.
         "versions": {"torch": str(torch.__version__), "dqn": dqn_version()},
         "architecture": describe_architecture(agent.q_online, obs_shape, n_actions),
-        "agent": agent.state_dict(),
+        "agent": dict(agent_state),
         "extra": dict(extra or {}),
     }
-    return write_atomic(path, payload)
 
 
 def save_weights(
@@ -158,20 +164,9 @@ def save_weights(
     weights = {name: (t.detach().to("cpu", torch.float16) if half and t.is_floating_point()
                       else t.detach().to("cpu")).contiguous().clone()
                for name, t in agent.q_online.state_dict().items()}
-    payload = {
-        "format": FORMAT,
-        "format_version": FORMAT_VERSION,
-        "contents": "weights",
-        "config": config.to_dict(),
-        "step": int(agent.step),
-        "episode": int(agent.episode),
-        "epsilon": float(agent.epsilon),
-        "versions": {"torch": str(torch.__version__), "dqn": dqn_version()},
-        "architecture": describe_architecture(agent.q_online, obs_shape, n_actions),
-        "agent": {"q_online": weights, "step": int(agent.step), "episode": int(agent.episode),
-                  "frames": int(agent.frames), "epsilon": float(agent.epsilon)},
-        "extra": dict(extra or {}),
-    }
+    state = {"q_online": weights, "step": int(agent.step), "episode": int(agent.episode),
+             "frames": int(agent.frames), "epsilon": float(agent.epsilon)}
+    payload = {**_payload(agent, config, obs_shape, n_actions, state, extra), "contents": "weights"}
     return write_atomic(path, payload)
 
 

@@ -1,9 +1,8 @@
 """`palace workshop`: list, show, hint, diff, reset, solution and check, with progress kept in
-the data folder; bad input is one line and a non-zero exit."""
+the review database; bad input is one line and a non-zero exit."""
 
 from __future__ import annotations
 
-import json
 import os
 
 import pytest
@@ -11,6 +10,7 @@ import pytest
 from palace.cli import main
 from palace.workshop.files import exercise_path, write_file
 from palace.workshop.model import find_exercise, load_exercises
+from palace.workshop.progress import load_progress, record_check
 from palace.workshop.source import reference_code, start_code
 
 
@@ -49,8 +49,8 @@ def test_the_solution_waits_for_a_pass_or_three_failed_checks(capsys, palace_hom
     assert code == 2 and err.count("\n") == 1 and "opens after a pass" in err
     code, _, err = run(capsys, "solution", "st-sync", "--give-up")
     assert code == 2 and "0 failed check(s) so far" in err
-    progress = palace_home / "exercises" / "progress.json"
-    write_file(progress, json.dumps({"st-sync": {"failures": 3, "status": "failing"}}))
+    for _ in range(3):
+        record_check("st-sync", False, [])
     code, out, _ = run(capsys, "solution", "st-sync", "--give-up")
     assert code == 0 and out == reference_code(find_exercise("st-sync"))
 
@@ -79,7 +79,7 @@ def test_a_link_where_the_file_should_be_is_refused(capsys, palace_home, tmp_pat
     assert target.read_text(encoding="utf-8") == "keep me"
 
 
-def test_a_damaged_progress_file_is_named_and_left_alone(capsys, palace_home):
+def test_a_damaged_old_progress_file_is_named_and_left_alone(capsys, palace_home):
     (palace_home / "exercises").mkdir()
     progress = palace_home / "exercises" / "progress.json"
     progress.write_text("{not json", encoding="utf-8")
@@ -106,7 +106,7 @@ def test_check_records_a_failure_then_a_pass_and_opens_the_solution(capsys, pala
     write_file(exercise_path(exercise), reference_code(exercise))
     code, out, _ = run(capsys, "check", exercise.id)
     assert code == 0 and "passed" in out
-    entry = json.loads((palace_home / "exercises" / "progress.json").read_text())[exercise.id]
+    entry = load_progress()[exercise.id]
     assert entry["attempts"] == 2 and entry["failures"] == 1 and entry["status"] == "passing"
     assert entry["seconds_to_pass"] >= 0
     assert run(capsys, "list")[1].count("passing") >= 1

@@ -19,6 +19,9 @@ from palace.review.session import local_midnight_utc
 FORECAST_DAYS = 14
 HEATMAP_WEEKS = 26
 MATURE_STABILITY_DAYS = 21.0  # a prompt counts as mature once fsrs expects it to last 3 weeks
+# A card is mastered when each of its prompts is recalled at this probability or more now and
+# each of its Workshop exercises has passed at least once (palace/workshop/progress.py).
+MASTERED_RECALL = 0.9
 
 
 @dataclass
@@ -35,6 +38,9 @@ class Stats:
     streak: int
     leeches: list[tuple[str, int]] = field(default_factory=list)  # (prompt id, lapses)
     total_reviews: int = 0
+    cards_mastered: dict[str, tuple[int, int]] = field(default_factory=dict)  # room → (mastered, cards)
+    # room → (exercises passed at least once, exercises); rooms without exercises are absent
+    workshop: dict[str, tuple[int, int]] = field(default_factory=dict)
 
 
 def retrievability(scheduler: Scheduler, row: sqlite3.Row | tuple, now: datetime) -> float:
@@ -69,6 +75,7 @@ def compute_stats(palace: Any, conn: sqlite3.Connection, now: datetime | None = 
     mastery_sum: dict[str, float] = {}
     seen_in_room: dict[str, int] = {}
     leeches: list[tuple[str, int]] = []
+    recall: dict[str, float] = {}
     for prompt_id, row in rows.items():
         prompt = current.get(prompt_id)
         if prompt is None:
@@ -77,16 +84,27 @@ def compute_stats(palace: Any, conn: sqlite3.Connection, now: datetime | None = 
             if row["due"] < end:
                 forecast[i] += 1
                 break
-        mastery_sum[prompt.room_id] = mastery_sum.get(prompt.room_id, 0.0) + retrievability(
+        recall[prompt_id] = retrievability(
             scheduler, (row["state"], row["stability"], row["last_review"]), now)
+        mastery_sum[prompt.room_id] = mastery_sum.get(prompt.room_id, 0.0) + recall[prompt_id]
         seen_in_room[prompt.room_id] = seen_in_room.get(prompt.room_id, 0) + 1
         if row["lapses"] >= sched.LEECH_LAPSES:
             leeches.append((prompt_id, row["lapses"]))
     leeches.sort(key=lambda item: (-item[1], item[0]))
 
+    from palace.workshop.progress import passed_by_card
+
+    exercises = passed_by_card(palace, conn)
+    cards_mastered: dict[str, tuple[int, int]] = {}
+    workshop: dict[str, tuple[int, int]] = {}
     mastery: dict[str, float | None] = {}
     room_names: dict[str, str] = {}
     for room in palace.rooms:
+        cards_mastered[room.id] = (sum(card_mastered(card, recall, exercises) for card in room.cards),
+                                   len(room.cards))
+        counts = [exercises[card.id] for card in room.cards if card.id in exercises]
+        if counts:
+            workshop[room.id] = (sum(c[0] for c in counts), sum(c[1] for c in counts))
         room_names[room.id] = room.name
         total = sum(len(card.prompts) for card in room.cards)
         mastery[room.id] = (mastery_sum.get(room.id, 0.0) / total
@@ -108,7 +126,27 @@ def compute_stats(palace: Any, conn: sqlite3.Connection, now: datetime | None = 
         forecast=forecast, reviews_per_day=reviews_per_day,
         true_retention=mature_kept / mature_total if mature_total else None,
         mature_reviews=mature_total, mastery=mastery, room_names=room_names,
-        streak=streak(reviews_per_day, today), leeches=leeches, total_reviews=total_reviews)
+        streak=streak(reviews_per_day, today), leeches=leeches, total_reviews=total_reviews,
+        cards_mastered=cards_mastered, workshop=workshop)
+
+
+def card_mastered(card: Any, recall: dict[str, float],
+                  exercises: dict[str, tuple[int, int]]) -> bool:
+    """Every prompt recalled at MASTERED_RECALL or more, and every exercise passed once."""
+    if not card.prompts and card.id not in exercises:
+        return False
+    passed, total = exercises.get(card.id, (0, 0))
+    return passed == total and all(recall.get(p.id, 0.0) >= MASTERED_RECALL for p in card.prompts)
+
+
+def mastery_counts(stats: Stats, room_id: str) -> str:
+    """'cards 1/7  workshop 2/3' for a room (no workshop part for a room without exercises)."""
+    mastered, cards = stats.cards_mastered.get(room_id, (0, 0))
+    text = f"cards {mastered}/{cards}"
+    if room_id in stats.workshop:
+        passed, total = stats.workshop[room_id]
+        text += f"  workshop {passed}/{total}"
+    return text
 
 
 def streak(reviews_per_day: dict[date, int], today: date) -> int:
@@ -171,11 +209,13 @@ def render_text(stats: Stats, weeks: int = HEATMAP_WEEKS) -> str:
     else:
         out.append(f"True retention: {stats.true_retention:.0%} of {stats.mature_reviews} "
                    "reviews of mature prompts were not Again")
-    out += ["", "Mastery per room (mean recall probability now):"]
+    out += ["", "Mastery per room (mean recall probability now · cards mastered · Workshop):"]
     for room_id, value in stats.mastery.items():
         name = stats.room_names.get(room_id, room_id)
         shown = "not started" if value is None else f"{bar(value)} {value:.0%}"
-        out.append(f"  {name:<16} {shown}")
+        out.append(f"  {name:<16} {shown:<25} {mastery_counts(stats, room_id)}".rstrip())
+    out.append(f"  a card is mastered: each prompt recalled at ≥ {MASTERED_RECALL:.0%} now, "
+               "each exercise passed")
     out += ["", f"Streak: {stats.streak} day{'s' if stats.streak != 1 else ''}"]
     if stats.leeches:
         out.append(f"Leeches ({sched.LEECH_LAPSES}+ lapses) — rewrite these stories:")

@@ -65,7 +65,22 @@ CREATE UNIQUE INDEX reviews_by_prompt ON reviews (prompt_id, reviewed_at);
 CREATE INDEX reviews_by_time ON reviews (reviewed_at);
 CREATE INDEX prompt_state_by_due ON prompt_state (due);
 """
-MIGRATIONS: list[str] = [_V1, _V2]
+# v3: the Workshop's progress per exercise (it was exercises/progress.json beside the files),
+# so a pass can count toward a card's mastery in the same queries as the reviews.
+_V3 = """
+CREATE TABLE workshop_progress (
+    exercise_id     TEXT PRIMARY KEY,
+    status          TEXT NOT NULL DEFAULT 'new' CHECK (status IN ('new', 'failing', 'passing')),
+    attempts        INTEGER NOT NULL DEFAULT 0,
+    failures        INTEGER NOT NULL DEFAULT 0,
+    first_check     REAL,
+    passed_at       REAL,
+    seconds_to_pass REAL,
+    levels          TEXT NOT NULL DEFAULT '[]',
+    hints_shown     INTEGER NOT NULL DEFAULT 0
+)
+"""
+MIGRATIONS: list[str] = [_V1, _V2, _V3]
 SCHEMA_VERSION = len(MIGRATIONS)
 EXPECTED_TABLES = {"prompt_state", "reviews"}
 

@@ -16,7 +16,15 @@ from textual.widgets import Footer, Header, Static
 from textual_plotext import PlotextPlot
 
 from palace.review import scheduler as sched
-from palace.review.stats import HEAT, HEATMAP_WEEKS, Stats, bar, heat_level, heatmap_grid
+from palace.review.stats import (
+    HEAT,
+    HEATMAP_WEEKS,
+    Stats,
+    bar,
+    heat_level,
+    heatmap_grid,
+    mastery_counts,
+)
 
 HEAT_STYLES = ["", "green4", "green3", "green1", "bold bright_green"]
 
@@ -57,10 +65,11 @@ def mastery_table(stats: Stats) -> Table:
     table = Table(box=None, show_header=False, padding=(0, 1))
     for room_id, value in stats.mastery.items():
         name = stats.room_names.get(room_id, room_id)
+        counts = Text(mastery_counts(stats, room_id), style="cyan")
         if value is None:
-            table.add_row(name, Text("not started", style="dim"), "")
+            table.add_row(name, Text("not started", style="dim"), "", counts)
         else:
-            table.add_row(name, Text(bar(value), style="magenta"), f"{value:.0%}")
+            table.add_row(name, Text(bar(value), style="magenta"), f"{value:.0%}", counts)
     return table
 
 
@@ -150,6 +159,7 @@ class StatsScreen(Screen):
         self.query_one("#stats-plot", ForecastPlot).show(stats)
         self.query_one("#stats-heatmap", Static).update(heatmap_text(stats, self.weeks))
         self.query_one("#stats-mastery", Static).update(Group(
-            Text("Mastery per room (mean recall probability now)", style="bold"),
+            Text("Mastery per room (mean recall now · cards mastered · Workshop passes)",
+                 style="bold"),
             mastery_table(stats)))
         self.query_one("#stats-leeches", Static).update(leeches_text(stats))

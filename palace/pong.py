@@ -1,9 +1,12 @@
 """Pong in the palace: a human (or an agent) plays real ALE Pong one emulator frame at a time.
 
 No Textual here: the play screen drives a `PongSession` from a thread worker and draws what
-each `tick` returns. The session also keeps what the agent would see (the article's
-`PreprocessingWrapper` applied to the live frames), the network's Q-values for it, and, for a
-human game, the transitions of that game in a `ReplayBuffer` ("your" experience).
+each `tick` returns. The session also keeps what the agent would see (its own training
+pipeline applied to the live frames: see `palace.pong_views`), the network's Q-values for it,
+and, for a human game, the transitions of that game in a `ReplayBuffer` ("your" experience).
+
+The palace ships a trained agent (`SHIPPED_AGENT`, trained by `palace train --preset pong`; its
+run is in `palace/agents/`): `palace watch` plays it, `palace play` shows its Q-values.
 """
 
 from __future__ import annotations
@@ -90,33 +93,7 @@ class Tick:
     frame_number: int
     game_over: bool
     timings: dict[str, float] = field(default_factory=dict)  # seconds per stage this tick
-
-
-class AgentView:
-    """The article's preprocessing on live frames: every (skip+1)-th frame, gray, 84×84, stack 4."""
-
-    def __init__(self, wrapper: Any) -> None:
-        self._wrapper = wrapper  # a PreprocessingWrapper: its own methods do the work
-        self.period = wrapper._skip + 1
-        self.depth = wrapper._concatenate
-        self.frames: list[Any] = []
-
-    def reset(self, frame: np.ndarray) -> np.ndarray:
-        first = self._kept(frame)
-        self.frames = [first] * self.depth  # reset padding, as PreprocessingWrapper.reset does
-        return self.state()
-
-    def push(self, frame: np.ndarray) -> np.ndarray:
-        self.frames = self.frames[1:] + [self._kept(frame)]
-        return self.state()
-
-    def state(self) -> np.ndarray:
-        import torch
-
-        return torch.cat(self.frames, dim=0).numpy()
-
-    def _kept(self, frame: np.ndarray) -> Any:
-        return self._wrapper._resize_frame(self._wrapper._grayscale_frame(frame))
+    q_names: tuple[str, ...] = MODEL_ACTION_NAMES  # the action of each Q-value
 
 
 class PongSession:
@@ -134,7 +111,7 @@ class PongSession:
         import gymnasium as gym
 
         from dqn.envs import register_ale
-        from dqn.preprocessing import PreprocessingWrapper
+        from palace.pong_views import view_for
 
         if mode not in ("play", "watch"):
             raise ValueError(f"mode must be play or watch, not {mode!r}")
@@ -157,10 +134,17 @@ class PongSession:
         self.hold = hold or ActionHold()
         kwargs = {"max_episode_steps": max_frames} if max_frames else {}
         self.env = gym.make("PongNoFrameskip-v4", **kwargs)
-        self.view = AgentView(PreprocessingWrapper(self.env))
-        self._network = agent.q_online if agent is not None else _untrained_network()
+        config = agent.config if agent is not None else None
+        self.view = view_for(self.env, config)  # the agent's own pipeline, frame by frame
+        self._noop_max = config.noop_max if config is not None and config.pipeline == "atari" else 0
+        self._network = None if agent is not None else _untrained_network()
+        self.q_names = action_names(agent)
         self._rng = np.random.default_rng(seed)
         self.record = record and mode == "play"
+        # "Your" experience is kept in the article's format (3 actions), whatever the agent's.
+        self._record_view = None
+        if self.record:
+            self._record_view = self.view if agent is None else view_for(self.env, None)
         self.replay_buffer = None
         self._stored = self._saved = 0  # transitions remembered / already appended to the file
         self.saved_total = 0  # transitions in the saved file after the last save
@@ -170,9 +154,14 @@ class PongSession:
     # ---- game flow ----
     def reset(self) -> None:
         frame, _ = self.env.reset(seed=self.seed)
+        if self.mode == "watch" and self._noop_max:
+            # The no-op start of AtariPreprocessing, which the agent was trained and evaluated with.
+            for _ in range(int(self._rng.integers(1, self._noop_max + 1))):
+                frame, *_ = self.env.step(NOOP)
         self.games += 1
         self.frame = frame
         self.state = self.view.reset(frame)
+        self._recorded = self._record_view.reset(frame) if self._record_view is not None else None
         self.score = [0, 0]
         self.frame_number = 0
         self.game_over = False
@@ -207,45 +196,60 @@ class PongSession:
             self._window_actions[action] += 1
             self.actions_sent[action] += 1
             self._window_reward += float(reward)
-            if self.frame_number % self.view.period == 0 or terminated or truncated:
-                start = time.perf_counter()
-                previous = self.state
-                self.state = self.view.push(frame)
-                timings["preprocessing"] += time.perf_counter() - start
-                self._remember(previous, self.state, terminated)
+            ended = terminated or truncated
+            start = time.perf_counter()
+            state = self.view.after_frame(frame, self.frame_number, ended)
+            if self._record_view is not None:
+                self._record(state, frame, ended, terminated)
+            timings["preprocessing"] += time.perf_counter() - start
+            if state is not None:
+                self.state = state
                 start = time.perf_counter()
                 self.q_values = self._q_values(self.state)
                 timings["q_values"] += time.perf_counter() - start
-            self.game_over = terminated or truncated
+            self.game_over = ended
         return Tick(self.frame, self.state, self.q_values, self.greedy_name(), self.last_action,
-                    (self.score[0], self.score[1]), self.frame_number, self.game_over, timings)
+                    (self.score[0], self.score[1]), self.frame_number, self.game_over, timings,
+                    self.q_names)
 
     def greedy_name(self) -> str | None:
         if self.q_values is None:
             return None
-        return MODEL_ACTION_NAMES[int(np.argmax(self.q_values))]
+        return self.q_names[int(np.argmax(self.q_values))]
 
     def _choose(self, now: float | None) -> int:
         if self.mode == "play":
             return self.hold.current(now)
-        decision_period = self.view.period * self.view.depth
-        if self.frame_number % decision_period == 0:
-            if self.agent is None or self._rng.random() < self.epsilon:
+        if self.frame_number % self.view.decision_period == 0:
+            if self.agent is None:
                 self.agent_action = int(self._rng.choice([NOOP, DOWN, UP]))
+            elif self._rng.random() < self.epsilon:
+                # A random action among the agent's own (what evaluation draws from).
+                self.agent_action = self.agent.map_model_action(
+                    int(self._rng.integers(len(self.q_names))))
             else:
-                from dqn.actions import map_model_action
-
-                self.agent_action = map_model_action(int(np.argmax(self.q_values)))
+                self.agent_action = self.agent.map_model_action(int(np.argmax(self.q_values)))
         return self.agent_action
 
     def _q_values(self, state: np.ndarray) -> np.ndarray:
         import torch
 
+        if self.agent is not None:
+            return self.agent.q_values(state).numpy().copy()
         with torch.inference_mode():
             x = torch.from_numpy(state).float().div_(255.0).unsqueeze_(0)
             return self._network(x)[0].numpy().copy()
 
     # ---- the learner's own experience ----
+    def _record(self, state: np.ndarray | None, frame: np.ndarray, ended: bool,
+                terminated: bool) -> None:
+        """Remember a transition of "your" game when the article's view makes a new state."""
+        if self._record_view is not self.view:
+            state = self._record_view.after_frame(frame, self.frame_number, ended)
+        if state is not None:
+            self._remember(self._recorded, state, terminated)
+            self._recorded = state
+
     def _remember(self, state: np.ndarray, next_state: np.ndarray, terminated: bool) -> None:
         if not self.record:
             return
@@ -319,10 +323,42 @@ def _untrained_network() -> Any:
     return network
 
 
-def load_pong_agent(path: str | Path) -> Any:
-    """An agent from a checkpoint that can play Pong from 4×84×84 states with 3 actions."""
-    from dqn.checkpoint import load_agent
+# Pong's env actions by the way they move our (right) paddle: ALE's RIGHT is up, LEFT is down.
+PADDLE_NAMES: tuple[str, ...] = ("NOOP", "FIRE", "UP", "DOWN", "UP+FIRE", "DOWN+FIRE")
 
-    agent = load_agent(path, "cpu", expect_obs_shape=(4, 84, 84), expect_n_actions=3)
+
+def action_names(agent: Any) -> tuple[str, ...]:
+    """The name of each of an agent's Q-values: 3 reduced model actions or Pong's 6."""
+    if agent is None or agent.n_actions == len(MODEL_ACTION_NAMES):
+        return MODEL_ACTION_NAMES
+    return PADDLE_NAMES
+
+
+SHIPPED_AGENT = Path(__file__).parent / "agents" / "pong.pt"
+
+
+def shipped_agent() -> Path:
+    """The trained agent that ships in the package, or a PalaceError saying it is missing."""
+    from palace.errors import PalaceError
+
+    if not SHIPPED_AGENT.is_file():
+        raise PalaceError(f"{SHIPPED_AGENT}: no trained agent in this install; give a checkpoint "
+                          "(palace train --preset pong) or use --random")
+    return SHIPPED_AGENT
+
+
+def load_pong_agent(path: str | Path) -> Any:
+    """An agent from a checkpoint that plays Pong from 4×84×84 states: the article's 3 actions
+    or Pong's 6, trained on the article's pipeline or on Gymnasium's Atari one."""
+    from dqn.checkpoint import CheckpointError, load_agent
+
+    agent = load_agent(path, "cpu", expect_obs_shape=(4, 84, 84))
+    config = agent.config
+    if "Pong" not in config.env_id or config.pipeline not in ("article", "atari"):
+        raise CheckpointError(f"{path}: an agent for {config.env_id} on the {config.pipeline!r} "
+                              "pipeline, not a Pong player")
+    if agent.n_actions not in (len(MODEL_ACTION_NAMES), len(PADDLE_NAMES)):
+        raise CheckpointError(f"{path}: network with {agent.n_actions} actions; a Pong player "
+                              f"has {len(MODEL_ACTION_NAMES)} or {len(PADDLE_NAMES)}")
     agent.q_online.eval()
     return agent

@@ -27,7 +27,7 @@ async def wait_for(pilot, condition, seconds: float = 90.0) -> None:
 
 
 async def test_w_sends_up_and_moves_the_paddle_then_pause_stops_the_game():
-    screen = PlayScreen(seed=0)
+    screen = PlayScreen(seed=0, no_agent=True)
     async with PongTestApp(screen).run_test(size=(100, 32)) as pilot:
         await wait_for(pilot, lambda: screen.last_tick is not None)
         start = screen.session.player_paddle_y()
@@ -50,7 +50,7 @@ async def test_w_sends_up_and_moves_the_paddle_then_pause_stops_the_game():
 
 
 async def test_game_over_is_shown_when_the_episode_ends():
-    screen = PlayScreen(seed=0, max_frames=30)
+    screen = PlayScreen(seed=0, max_frames=30, no_agent=True)
     async with PongTestApp(screen).run_test(size=(80, 24)) as pilot:
         await wait_for(pilot, lambda: screen.last_tick is not None and screen.last_tick.game_over)
         await pilot.pause(0.1)
@@ -80,7 +80,7 @@ def _footer_keys(screen) -> dict[str, object]:
 async def test_each_mode_shows_its_own_keys_and_q_stays_on_an_80_column_footer():
     for mode, mine, other in [("play", {"w", "s"}, {"plus", "minus"}),
                               ("watch", {"plus", "minus"}, {"w", "s"})]:
-        screen = PlayScreen(mode=mode, seed=0)
+        screen = PlayScreen(mode=mode, seed=0, no_agent=True)
         async with PongTestApp(screen).run_test(size=(80, 24)) as pilot:
             await wait_for(pilot, lambda s=screen: s.last_tick is not None)
             await pilot.pause(0.2)
@@ -98,7 +98,7 @@ async def test_the_agents_four_frames_are_large_enough_to_show_the_ball_at_100x3
 
     from palace.widgets.frame import FrameView
 
-    screen = PlayScreen(seed=0)
+    screen = PlayScreen(seed=0, no_agent=True)
     async with PongTestApp(screen).run_test(size=(100, 32)) as pilot:
         # wait until the ball is in play in the newest kept frame
         await wait_for(pilot, lambda: screen.last_tick is not None

@@ -188,3 +188,109 @@ def test_absurd_cli_values_are_refused():
     result = subprocess.run([sys.executable, "-m", "palace", "watch", "--epsilon", "3"],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "--epsilon 3 is outside 0..1" in result.stderr
+
+
+# ---- agents of either pipeline ----
+
+def test_the_atari_view_builds_the_same_states_as_gymnasiums_wrappers():
+    """An agent trained on the atari pipeline is shown the states AtariPreprocessing +
+    FrameStackObservation would have given it, from the frames the screen emulates one by one."""
+    import gymnasium as gym
+
+    from dqn.envs import register_ale
+    from palace.pong_views import AtariView
+
+    register_ale()
+    wrapped = gym.wrappers.FrameStackObservation(gym.wrappers.AtariPreprocessing(
+        gym.make("PongNoFrameskip-v4", frameskip=1), noop_max=0, frame_skip=4, screen_size=84,
+        grayscale_obs=True, terminal_on_life_loss=False, scale_obs=False), stack_size=4)
+    raw = gym.make("PongNoFrameskip-v4")
+    try:
+        expected, _ = wrapped.reset(seed=5)
+        frame, _ = raw.reset(seed=5)
+        view = AtariView(raw.unwrapped.ale)
+        assert np.array_equal(np.asarray(expected), view.reset(frame))
+        rng, frame_number, differing = np.random.default_rng(0), 0, 0
+        for _ in range(150):  # the ball is served and bounces: the states change
+            action = int(rng.integers(6))
+            expected, *_ = wrapped.step(action)
+            states = []
+            for _ in range(4):
+                frame, *_ = raw.step(action)
+                frame_number += 1
+                states.append(view.after_frame(frame, frame_number, False))
+            assert states[:3] == [None] * 3, "a new state before the skip was over"
+            assert np.array_equal(np.asarray(expected), states[3])
+            differing += int(not np.array_equal(states[3][-1], states[3][-2]))
+        assert differing > 50
+    finally:
+        wrapped.close()
+        raw.close()
+
+
+def test_a_six_action_atari_agent_plays_with_its_own_actions_and_a_decision_every_4_frames(tmp_path):
+    from pong_agents import pong_agent_file
+
+    agent = load_pong_agent(pong_agent_file(tmp_path, "pong"))
+    game = PongSession(mode="watch", agent=agent, epsilon=1.0, seed=2, record=False)
+    try:
+        assert game.view.decision_period == 4 and len(game.q_values) == 6
+        assert game.frame_number == 0 and game.env.unwrapped.ale.getEpisodeFrameNumber() > 0, \
+            "no no-op start"
+        actions = set()
+        for _ in range(200):
+            tick = game.tick(0.0)
+            actions.add(tick.action)
+        # every env action the 6-action agent can pick comes up at ε = 1 ...
+        assert actions == set(range(6))
+        assert tick.q_names == ("NOOP", "FIRE", "UP", "DOWN", "UP+FIRE", "DOWN+FIRE")
+        assert tick.greedy in tick.q_names
+        # ... and each is held for exactly the 4 frames of one skip
+        sent = game.actions_sent
+        assert sum(sent.values()) == game.frame_number and game.frame_number % 4 == 0
+    finally:
+        game.close()
+        agent.close()
+
+
+def test_playing_beside_an_atari_agent_still_records_your_game_the_articles_way(tmp_path):
+    from pong_agents import pong_agent_file
+
+    agent = load_pong_agent(pong_agent_file(tmp_path, "pong"))
+    game = PongSession(mode="play", agent=agent, seed=0, record=True)
+    try:
+        for _ in range(60):
+            game.hold.press(UP, 0.0)
+            game.tick(0.0)
+        assert len(game.q_values) == 6  # the agent's Q-values, on its own view
+        buffer = game.replay_buffer
+        assert buffer is not None and len(buffer) == game.frame_number // 5
+        assert set(np.unique(buffer.actions[:len(buffer)])) <= {0, 1, 2}  # 3 model actions
+    finally:
+        game.close()
+        agent.close()
+
+
+def test_a_cartpole_agent_is_not_a_pong_player(tmp_path):
+    from dqn.agent import AgentDQN
+    from dqn.checkpoint import CheckpointError, save_weights
+    from dqn.config import get_preset
+
+    config = get_preset("cartpole")
+    agent = AgentDQN(config, obs_shape=(4,), n_actions=2)
+    path = save_weights(tmp_path / "cartpole.pt", agent, config, (4,), 2)
+    agent.close()
+    with pytest.raises(CheckpointError, match="observations"):
+        load_pong_agent(path)
+
+
+def test_without_a_shipped_agent_watch_says_what_to_do(monkeypatch, tmp_path, capsys):
+    import palace.pong
+    from palace.cli import main
+
+    monkeypatch.setattr(palace.pong, "SHIPPED_AGENT", tmp_path / "missing.pt")
+    assert main(["watch"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing.pt" in err[0] and "--random" in err[0]
+    assert main(["watch", "--random", str(tmp_path / "x.pt")]) == 2
+    assert "--random plays without an agent" in capsys.readouterr().err

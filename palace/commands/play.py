@@ -17,29 +17,39 @@ def add_common(parser: argparse.ArgumentParser) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--agent", metavar="CHECKPOINT", default=None,
-                        help="a trained checkpoint whose Q-values are shown (default: an untrained network)")
+                        help="a checkpoint whose Q-values are shown (default: the trained agent "
+                             "that ships with the palace)")
+    parser.add_argument("--untrained", action="store_true",
+                        help="show an untrained network's Q-values instead")
     add_common(parser)
 
 
-def check_common(args: argparse.Namespace, checkpoint: str | None) -> None:
-    """Refuse absurd values and broken checkpoints before the screen opens."""
+def check_common(args: argparse.Namespace, checkpoint: str | None, no_agent: bool,
+                 no_agent_flag: str) -> None:
+    """Refuse absurd values and broken checkpoints before the screen opens.
+
+    `checkpoint` None with `no_agent` False means the shipped agent, which must be there."""
     if not 0.25 <= args.speed <= 2.0:  # (NaN is outside too)
         raise PalaceError(f"--speed {args.speed:g} is outside 0.25..2")
     if args.seed is not None and not 0 <= args.seed < 2**32:
         raise PalaceError(f"--seed {args.seed}: must be 0..{2**32 - 1}")
-    if checkpoint is not None:
-        from dqn.checkpoint import CheckpointError
-        from palace.pong import load_pong_agent
+    if no_agent:
+        if checkpoint is not None:
+            raise PalaceError(f"{no_agent_flag} plays without an agent; drop {checkpoint} or {no_agent_flag}")
+        return
+    from dqn.checkpoint import CheckpointError
+    from palace.pong import load_pong_agent, shipped_agent
 
-        try:
-            load_pong_agent(checkpoint)
-        except (CheckpointError, OSError) as exc:
-            raise PalaceError(" ".join(str(exc).split())) from None
+    try:
+        load_pong_agent(checkpoint or shipped_agent())
+    except (CheckpointError, OSError) as exc:
+        raise PalaceError(" ".join(str(exc).split())) from None
 
 
 def run(args: argparse.Namespace) -> int:
-    check_common(args, args.agent)
-    return run_screen(mode="play", checkpoint=args.agent, speed=args.speed, seed=args.seed)
+    check_common(args, args.agent, args.untrained, "--untrained")
+    return run_screen(mode="play", checkpoint=args.agent, no_agent=args.untrained,
+                      speed=args.speed, seed=args.seed)
 
 
 def run_screen(**kwargs: object) -> int:

@@ -46,10 +46,13 @@ class PlayScreen(Screen):
 
     def __init__(self, mode: str = "play", checkpoint: str | None = None, epsilon: float = 0.05,
                  speed: float = 1.0, seed: int | None = None, max_frames: int | None = None,
-                 draw_fps: int = 32) -> None:
+                 draw_fps: int = 32, no_agent: bool = False) -> None:
+        """`checkpoint` None means the agent that ships with the palace; `no_agent` plays
+        without one (watch: a random policy; play: an untrained network's Q-values)."""
         super().__init__()
         self.mode = mode
         self.checkpoint = checkpoint
+        self.no_agent = no_agent
         self.epsilon = epsilon
         self.speed = speed
         self.seed = seed
@@ -130,9 +133,11 @@ class PlayScreen(Screen):
                 next_time = time.monotonic()
 
     def _build_session(self) -> Any:
-        from palace.pong import PongSession, load_pong_agent
+        from palace.pong import PongSession, load_pong_agent, shipped_agent
 
-        agent = load_pong_agent(self.checkpoint) if self.checkpoint else None
+        agent = None
+        if not self.no_agent:
+            agent = load_pong_agent(self.checkpoint or shipped_agent())
         return PongSession(mode=self.mode, agent=agent, epsilon=self.epsilon, seed=self.seed,
                            speed=self.speed, draw_fps=self.draw_fps, max_frames=self.max_frames,
                            hold=self.hold)
@@ -160,18 +165,17 @@ class PlayScreen(Screen):
             view.update(pooled_for(tick.state[i], view.size.width, view.size.height))
         computer, you = tick.score
         fps = self.fps
-        line = f"Computer {computer}  –  You {you}    {fps:4.1f} fps    speed ×{self.speed:g}"
+        player = "You" if self.mode == "play" else "Agent"
+        line = f"Computer {computer}  –  {player} {you}    {fps:4.1f} fps    speed ×{self.speed:g}"
         if tick.game_over:
             line = game_over_line(computer, you)
         self.query_one("#scoreline", Static).update(line)
-        self.query_one("#qvalues", Static).update(_q_text(tick, self.checkpoint))
+        self.query_one("#qvalues", Static).update(_q_text(tick, self.agent_label))
         self.query_one("#status", Static).update(self._status_text(tick))
 
     def _status_text(self, tick: Any) -> str:
-        from dqn.actions import ENV_ACTION_NAMES
-
-        who = "you" if self.mode == "play" else ("agent" if self.checkpoint else "random policy")
-        parts = [f"action ({who}): {_action_label(tick.action, ENV_ACTION_NAMES)}"]
+        who = "you" if self.mode == "play" else ("random policy" if self.no_agent else "agent")
+        parts = [f"action ({who}): {_action_label(tick.action)}"]
         if self.mode == "watch":
             parts.append(f"ε = {self.epsilon:.2f}  (+/-)")
         else:
@@ -183,6 +187,13 @@ class PlayScreen(Screen):
     def _show_error(self, message: str) -> None:
         self.query_one("#scoreline", Static).update(f"[b red]Cannot start Pong:[/] {message}")
         self.notify(message, title="Pong", severity="error")
+
+    @property
+    def agent_label(self) -> str:
+        """Whose Q-values the side panel shows."""
+        if self.no_agent:
+            return "untrained network"
+        return "trained agent" if self.checkpoint is None else "your checkpoint"
 
     @property
     def fps(self) -> float:
@@ -287,25 +298,23 @@ def pooled_for(frame: Any, cols: int, rows: int) -> Any:
     return np.maximum.reduceat(np.maximum.reduceat(frame, row_edges, axis=0), col_edges, axis=1)
 
 
-def _action_label(action: int, names: Any) -> str:
-    labels = {0: "NOOP", 2: "UP", 3: "DOWN"}
-    return labels.get(action, str(names[action]))
+def _action_label(action: int) -> str:
+    from palace.pong import PADDLE_NAMES
+
+    return PADDLE_NAMES[action] if 0 <= action < len(PADDLE_NAMES) else str(action)
 
 
-def _q_text(tick: Any, checkpoint: str | None) -> str:
+def _q_text(tick: Any, source: str) -> str:
     if tick.q_values is None:
         return ""
-    from dqn.actions import MODEL_ACTION_NAMES
-
-    source = "trained network" if checkpoint else "untrained network"
     values = tick.q_values
     low, high = float(values.min()), float(values.max())
     span = (high - low) or 1.0
     lines = [f"Q-values ({source}):"]
-    for name, value in zip(MODEL_ACTION_NAMES, values, strict=True):
+    for name, value in zip(tick.q_names, values, strict=True):
         bar = "█" * (1 + int(10 * (float(value) - low) / span))
-        mark = " ← greedy" if name == tick.greedy else ""
-        lines.append(f" {name:<5} {float(value):+8.4f} {bar}{mark}")
+        mark = " ←" if name == tick.greedy else ""
+        lines.append(f" {name:<9} {float(value):+7.3f} {bar}{mark}")
     return "\n".join(lines)
 
 

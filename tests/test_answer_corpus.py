@@ -24,13 +24,23 @@ from palace.review import graders
 CORPUS = Path(__file__).parent / "answer_corpus"
 
 
+ANSWER_LISTS = ("right", "wrong", "close", "ask")
+
+
 @cache
 def corpus() -> dict[str, dict]:
+    """Every file's answers per prompt: a room file, a held-out batch (heldout-2.toml) and
+    forms.toml may each list answers for one prompt; their lists are merged."""
     cases: dict[str, dict] = {}
     for path in sorted(CORPUS.glob("*.toml")):
+        seen: set[str] = set()
         for case in tomllib.loads(path.read_text(encoding="utf-8"))["case"]:
-            assert case["prompt"] not in cases, f"{path.name}: {case['prompt']} twice"
-            cases[case["prompt"]] = case
+            assert case["prompt"] not in seen, f"{path.name}: {case['prompt']} twice"
+            assert set(case) <= {"prompt", "kind", *ANSWER_LISTS}, f"{path.name}: {case}"
+            seen.add(case["prompt"])
+            merged = cases.setdefault(case["prompt"], {"prompt": case["prompt"]})
+            for want in ANSWER_LISTS:
+                merged.setdefault(want, []).extend(case.get(want, []))
     return cases
 
 
@@ -70,8 +80,7 @@ def test_every_prompt_has_a_corpus_entry_with_three_right_and_two_wrong():
 @pytest.mark.parametrize("prompt", PROMPTS, ids=[p.id for p in PROMPTS])
 def test_the_corpus_is_graded_fairly(prompt):
     case = corpus()[prompt.id]
-    expected = {"right": case["right"], "wrong": case["wrong"], "close": case.get("close", []),
-                "ask": case.get("ask", [])}
+    expected = {want: case[want] for want in ANSWER_LISTS}
     unfair = [(text, want, got) for want, texts in expected.items() for text in texts
               if (got := outcome(prompt, text)) != want]
     assert not unfair, f"{prompt.id}: (answer, should be, graded) {unfair}"

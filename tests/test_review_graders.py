@@ -223,3 +223,46 @@ def test_primes_and_traps():
     assert not graders.grade_recall(["fill"], "not fill but store").right  # a negation
     assert graders.grade_recall(["fill"], "the fill method").right
     assert not graders.grade_recall(["fill"], "fill_percent", traps=["fill_percent"]).right
+
+
+def test_number_words_fractions_and_decimal_commas():
+    from palace.review.numbers import read_number
+
+    def value(text: str) -> float | None:
+        number = read_number(text)
+        return None if number is None else number.value
+
+    for text, want in [("one tenth", 0.1), ("a tenth", 0.1), ("half", 0.5), ("a half", 0.5),
+                       ("a quarter", 0.25), ("three quarters", 0.75), ("two and a half", 2.5),
+                       ("a fifth", 0.2), ("zero point nine nine", 0.99),
+                       ("point nine nine", 0.99), ("a hundred and twenty-eight", 128),
+                       ("none", 0)]:
+        assert value(text) == pytest.approx(want), text
+    # a comma with exactly three digits after it (in every group) separates thousands;
+    # any other comma between digits is a decimal comma
+    for text, want in [("50,000", 50000), ("1,685,667", 1685667), ("0,99", 0.99), ("2,5", 2.5),
+                       ("0,00025", 0.00025), ("50,00", 50.0), ("0,904", 0.904),
+                       ("90,4 %", 0.904)]:
+        assert value(text) == pytest.approx(want), text
+    assert value("point") is None and value("and a half") is None and value("a") is None
+    recall = graders.grade_recall
+    assert recall(["0.99"], "0,99").right and not recall(["0.99"], "0,995").right
+    assert recall(["50000"], "50,000").right and not recall(["50000"], "50,00").right
+    assert recall(["0.1"], "a tenth").right and not recall(["0.1"], "a hundredth").right
+
+
+def test_a_right_answer_may_rule_out_a_wrong_one():
+    answers, traps = ["q_online", "online", "the online network"], ["q_target", "target"]
+    for text in ["q_online, not q_target", "the online net (not the target)",
+                 "not q_target but q_online", "q_online rather than q_target"]:
+        assert graders.grade_recall(answers, text, traps=traps).right, text
+    for text in ["not q_online, q_target", "q_target (not q_online)", "not q_target",
+                 "q_online, not q_online", "not q_online"]:
+        grade = graders.grade_recall(answers, text, traps=traps)
+        assert grade.verdict == "wrong", text
+    ruled_out = graders.grade_recall(answers, "q_online, not q_online", traps=traps)
+    assert "ruled out" in ruled_out.detail
+    assert graders.grade_recall(["0.99"], "0.99, not 0.995").right
+    assert not graders.grade_recall(["0.99"], "0.995, not 0.99").right
+    assert not graders.grade_recall(["0.99"], "0.99 (or 0.995)").right  # a hedge
+    assert graders.grade_recall(["no pooling"], "no pooling at all").right

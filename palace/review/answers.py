@@ -61,9 +61,10 @@ def normalise_text(text: object) -> str:
 
 
 _FILLER = frozenset({"the", "an", "a", "its", "it", "is", "just", "only", "by", "using",
-                     "called", "to", "of", "own", "his", "her", "their", "method", "function"})
+                     "called", "to", "of", "own", "his", "her", "their", "method", "function",
+                     "from", "over"})
 _GREEK = {"ε": "epsilon", "γ": "gamma", "θ": "theta", "δ": "delta", "α": "alpha"}
-_SUFFIXES = ("ing", "ed", "es", "s", "e")
+_SUFFIXES = ("ing", "ly", "ed", "es", "s", "e")
 
 
 def _stem(word: str) -> str:

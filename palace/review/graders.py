@@ -125,15 +125,46 @@ def _names(given_key: str, answer_key: str, trap_keys: Sequence[str], given: str
     is the trap)."""
     words, wanted = given_key.split(), answer_key.split()
     extra = len(words) - len(wanted)
-    if len(answer_key) < 3 or not 1 <= extra <= 3 or _NEGATION.search(normalise_text(given)):
+    if len(answer_key) < 3 or not 1 <= extra <= 3:
         return False
-    if not any(words[i:i + len(wanted)] == wanted for i in range(extra + 1)):
+    # A negation the accepted answer has itself is fine ('no pooling at all' for 'no pooling').
+    if len(_NEGATION.findall(given_key)) > len(_NEGATION.findall(answer_key)):
         return False
+    if not any(words[i:i + len(wanted)] == wanted for i in range(extra + 1)) and not (
+            len(wanted) >= 2 and _in_order(wanted, words)):
+        return False  # 'chasing after its own tail' for 'chasing its own tail' is in order
     rest = f" {given_key} "
     for key in sorted(accepted_keys, key=len, reverse=True):
         if key:
             rest = rest.replace(f" {key} ", " ")
     return not any(trap and f" {trap} " in rest for trap in trap_keys)
+
+
+def _in_order(wanted: Sequence[str], words: Sequence[str]) -> bool:
+    """Every wanted word appears in `words`, in the same order (other words between)."""
+    it = iter(words)
+    return all(any(word == want for word in it) for want in wanted)
+
+
+# A clause that rules an answer out: 'q_online, not q_target', 'the online net (not the
+# target)', 'not q_target but q_online', 'q_online rather than q_target'.
+_NOT_WORDS = r"(?:not|never|rather\s+than|instead\s+of)"
+_NOT_CLAUSE = re.compile(
+    rf"\(\s*(?:but\s+|and\s+)?{_NOT_WORDS}\s+([^()]*?)\s*\)"
+    rf"|(?:^|(?<=[,;\s]))(?:and\s+|but\s+)?{_NOT_WORDS}\s+(.+?)\s*(?=[,;()]|\s+but\s|$)",
+    re.IGNORECASE)
+
+
+def _split_negated(given: str) -> tuple[str, list[str]] | None:
+    """(what the learner asserts, what they rule out), or None when nothing is ruled out."""
+    negated = [m.group(1) or m.group(2) for m in _NOT_CLAUSE.finditer(given)]
+    negated = [part.strip(" ,;.") for part in negated if part and part.strip(" ,;.")]
+    if not negated:
+        return None
+    positive = _NOT_CLAUSE.sub(" ", given)
+    positive = re.sub(r"^\s*(?:but|and)\b|\b(?:but|and)\s*$", " ", positive.strip(" ,;.:-"),
+                      flags=re.IGNORECASE)
+    return positive.strip(" ,;.:-()"), negated
 
 
 _PAREN_TAIL = re.compile(r"^(.*\S)\s*\(([^()]*)\)\s*\.?$")
@@ -161,6 +192,16 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
     if _is_trap(given, traps):
         return Grade("wrong", shown, TRAP_NOTE)
     given_text, given_key = normalise_text(given), key_words(given)
+    split = None if any(given_text == normalise_text(a) for a in accepted) else \
+        _split_negated(clean(given))
+    if split is not None:  # 'q_online, not q_target': right answer asserted, a wrong one ruled out
+        positive, negated = split
+        for part in negated:
+            if _text_grade(part, accepted, shown, tolerance=tolerance).right:
+                return Grade("wrong", shown, f"you ruled out the answer: {part[:40]}")
+        if not positive:
+            return Grade("wrong", shown, "say what it is, not only what it is not")
+        return _text_grade(positive, accepted, shown, traps=traps, tolerance=tolerance)
     trap_keys = [key_words(trap) for trap in traps]
     any_number = False
     for answer in accepted:
@@ -201,7 +242,9 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
 
 def _alternate_parts(given: str) -> list[str]:
     parts = []
-    if (m := _PAREN_TAIL.match(given)) and not _NEGATION.search(normalise_text(m.group(2))):
+    # 'y = r (no bootstrap)' restates; '0.99 (or 0.995)' hedges between two answers
+    if (m := _PAREN_TAIL.match(given)) and not re.match(r"\s*(?:(?:or|nor)\b|no\s*[,;:])",
+                                                         m.group(2), re.IGNORECASE):
         parts.append(m.group(1))
     if (value := _equation_value(given)) is not None:
         parts.append(value)
@@ -222,6 +265,7 @@ def option_letter(index: int) -> str:
 
 
 _LETTER = re.compile(r"^\(?([a-z])\s*[).:]?$")
+_ARTICLE = re.compile(r"^(?:the|a|an)\s+")
 _LETTER_PREFIX = re.compile(r"^\(?([a-z])\s*[).:]\s+")
 
 
@@ -263,7 +307,11 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
         k = ord(m.group(1)) - ord("a")
         if 0 <= k < len(order):
             return chosen(order[k])
+    bare = [_ARTICLE.sub("", text) for text in texts]  # 'reward' starts 'The reward'
+    typed_bare = _ARTICLE.sub("", typed_text)
     starts = [i for i, text in enumerate(texts) if typed_text and text.startswith(typed_text)]
+    if not starts and typed_bare:
+        starts = [i for i, text in enumerate(bare) if text.startswith(typed_bare)]
     if len(starts) == 1:
         return chosen(starts[0])
     if len(starts) > 1:
@@ -293,6 +341,15 @@ def _name_score(part: str, name: str) -> float:
 def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
     names = [normalise_text(item) for item in items]
     text = normalise_text(typed)
+    # 'BCHW' or 'B C H W': each item by its first letter, where those letters are distinct.
+    initials = [name[:1] for name in names]
+    compact = text.replace(" ", "")
+    if len(names) > 1 and len(set(initials)) == len(names) and len(compact) == len(names) and \
+            compact.isalpha() and all(len(w) == 1 for w in text.split()) or (
+            " " not in text and len(text) == len(names) and len(set(initials)) == len(names)
+            and text.isalpha()):
+        if sorted(compact) == sorted(initials):
+            return [initials.index(letter) for letter in compact]
     # Every item written out in full: the order is where each one appears.
     positions = [text.find(name) if name else -1 for name in names]
     if names and all(p >= 0 for p in positions) and len(set(positions)) == len(names):
@@ -469,12 +526,13 @@ def grade_peg(
         note = "" if words[-1] == palace_word.casefold() else \
             f"your peg spells {number}; the palace uses {palace_word}"
         return Grade("right", shown, note, 1.0)
-    if spelling_slip(phrase, normalise_text(palace_word)):
-        return Grade("close", shown, "a spelling slip", 0.5, char_diff(phrase, palace_word))
     try:
         spelled = word_to_number(phrase)
     except ValueError:
         spelled = ""
+    # 'chain' for 'chair' is another peg (62), not a slip: close only when it spells nothing
+    if not spelled and spelling_slip(phrase, normalise_text(palace_word)):
+        return Grade("close", shown, "a spelling slip", 0.5, char_diff(phrase, palace_word))
     if not any(_VOWELS & set(w) for w in words):
         return Grade("wrong", shown, f"{phrase[:40]} is not a word: a peg is a word you can "
                      "picture")

@@ -2,8 +2,15 @@
 
 '0.99', '.99', '99 %', '1e-4', '10^-4', '2.5 × 10^-4', '1,000', '100 800', '1/4', '50k',
 '65 episodes', 'about 79 %', 'eighty-four', 'minus one', 'negative 1', 'fifty thousand',
+'a hundred and twenty-eight', 'zero point nine nine', 'point nine nine', 'one tenth',
+'a tenth', 'half', 'a quarter', 'three quarters', 'two and a half', 'none' (0),
 '210x160x3', '64 × 7 × 7'. Arithmetic is evaluated by walking its syntax tree, allowing only
 numbers and + - * / (never eval). Nothing here raises on any text.
+
+A comma between digits: followed by exactly three digits (in every group) it separates
+thousands ('50,000' is fifty thousand, '1,685,667'); otherwise it is a decimal comma ('0,99',
+'2,5', '0,00025'). A comma followed by a space separates two numbers ('7056, 28224'). '0,904' is a decimal (no
+number's first group of thousands is 0).
 """
 
 from __future__ import annotations
@@ -23,13 +30,19 @@ _TENS = {w: 10 * (i + 2) for i, w in enumerate(
     "twenty thirty forty fifty sixty seventy eighty ninety".split())}
 _SCALES = {"hundred": 100, "thousand": 1_000, "million": 1_000_000, "billion": 1_000_000_000}
 _SIGN_WORDS = {"minus": -1, "negative": -1, "plus": 1, "positive": 1}
+# Fractions said in words: 'a tenth', 'one half', 'three quarters', 'two and a half'.
+_DENOMINATORS = {"half": 2, "halve": 2, "third": 3, "quarter": 4, "fourth": 4, "fifth": 5,
+                 "sixth": 6, "seventh": 7, "eighth": 8, "ninth": 9, "tenth": 10,
+                 "hundredth": 100, "thousandth": 1000}
+_DIGIT_WORDS = {w: str(n) for w, n in _UNITS.items() if n < 10}
 _QUALIFIERS = re.compile(
     r"^(?:about|around|roughly|approximately|approx\.?|circa|ca\.?|nearly|almost|exactly|"
     r"just|only|~|≈|=|is)\s*", re.IGNORECASE)
 _SUFFIX = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+))\s*([km])$", re.IGNORECASE)
 _SCI = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+))\s*[x×*·]\s*10\s*(?:\^|\*\*)\s*([-+]?\d+)$")
 _POW = re.compile(r"^10\s*(?:\^|\*\*)\s*([-+]?\d+)$")
-_THOUSANDS = re.compile(r"^[-+]?\d{1,3}(?:[, ]\d{3})+(?:\.\d+)?$")
+_THOUSANDS = re.compile(r"^[-+]?[1-9]\d{0,2}(?:[, ]\d{3})+(?:\.\d+)?$")
+_DECIMAL_COMMA = re.compile(r"^[-+]?\d*,\d+$")
 _ARITHMETIC = re.compile(r"^[\d.\s+\-*/×x·()^]+$")
 _TRAILING_WORD = re.compile(r"^(.*?\S)\s+[a-z][a-z\-']*$", re.IGNORECASE)
 _PERCENT = re.compile(r"\s*(?:%|percent|per\s*cent|pct)$", re.IGNORECASE)
@@ -42,7 +55,8 @@ class Number:
 
 
 def _words(text: str) -> float | None:
-    """English number words: 'eighty-four', 'one hundred and five', 'fifty thousand'."""
+    """English number words: 'eighty-four', 'one hundred and five', 'fifty thousand',
+    'zero point nine nine', 'a tenth', 'two and a half', 'none'."""
     words = text.lower().replace("-", " ").replace(",", " ").split()
     if not words:
         return None
@@ -51,8 +65,55 @@ def _words(text: str) -> float | None:
         sign = _SIGN_WORDS[words.pop(0)]
         if not words:
             return None
+    if words == ["none"]:
+        return 0.0
     if len(words) == 1 and (n := _plain(words[0])) is not None:
         return sign * n
+    if "point" in words:  # 'zero point nine nine', 'point nine nine'
+        at = words.index("point")
+        digits = [_DIGIT_WORDS.get(w, w if w.isdigit() else "") for w in words[at + 1:]]
+        whole = _integer_words(words[:at]) if at else 0.0
+        if whole is None or not digits or not all(digits):
+            return None
+        return sign * (whole + float("0." + "".join(digits)))
+    if (fraction := _fraction_words(words)) is not None:
+        return sign * fraction
+    value = _integer_words(words)
+    return None if value is None else sign * value
+
+
+def _fraction_words(words: list[str]) -> float | None:
+    """'half', 'a half', 'a tenth', 'one tenth', 'three quarters', 'two and a half'."""
+    last = words[-1]
+    denominator = _DENOMINATORS.get(last) or (
+        _DENOMINATORS.get(last[:-1]) if last.endswith("s") else None)
+    if denominator is None:
+        return None
+    rest = words[:-1]
+    whole = 0.0
+    if "and" in rest:  # 'two and a half', 'one and three quarters'
+        at = len(rest) - 1 - rest[::-1].index("and")
+        whole_value = _integer_words(rest[:at])
+        if whole_value is None:
+            return None
+        whole, rest = whole_value, rest[at + 1:]
+    if not rest or rest in (["a"], ["an"]):
+        numerator = 1.0
+    elif (value := _integer_words(rest)) is not None:
+        numerator = value
+    else:
+        return None
+    return whole + numerator / denominator
+
+
+def _integer_words(words: list[str]) -> float | None:
+    """'eighty four', 'a hundred and twenty eight', 'fifty thousand' (words already split)."""
+    if not words:
+        return None
+    if words[0] in ("a", "an") and len(words) > 1 and words[1] in _SCALES:
+        words = ["one", *words[1:]]  # 'a hundred and twenty-eight', 'a thousand'
+    if len(words) == 1 and (n := _plain(words[0])) is not None:
+        return n
     total, current, seen = 0, 0, False
     for word in words:
         if word == "and" and seen:
@@ -73,7 +134,7 @@ def _words(text: str) -> float | None:
         else:
             return None
         seen = True
-    return sign * (total + current) if seen else None
+    return float(total + current) if seen else None
 
 
 def _plain(s: str) -> float | None:
@@ -129,6 +190,8 @@ def _bare(s: str) -> float | None:
         return None
     if _THOUSANDS.match(s):
         s = s.replace(",", "").replace(" ", "")  # '1,000' and '100 800' are one number
+    elif _DECIMAL_COMMA.match(s):
+        s = s.replace(",", ".")  # '0,99', '2,5': not three digits after it, so a decimal
     s = re.sub(r"^([-+])\s+", r"\1", s)
     s = re.sub(r"(?<=\d)\s*[eE]\s*([-+]?)\s*(?=\d)", r"e\1", s)
     if (value := _plain(s)) is not None:
@@ -188,8 +251,10 @@ def numbers_in(text: str) -> list[float] | None:
     tokens = _NUMBER_TOKEN.findall(text)
     rest = _NUMBER_TOKEN.sub(" ", text)
     if not tokens and not re.search(r"\d", text):  # 'by one update', 'a single frame'
-        words = [w for w in re.findall(r"[a-z]+", text.lower()) if w in _UNITS or w == "single"]
-        return [float(_UNITS.get(words[0], 1))] if len(words) == 1 else None
+        words = [w for w in re.findall(r"[a-z]+", text.lower())
+                 if w in _UNITS or w in ("single", "none")]
+        return [float(_UNITS.get(words[0], 0 if words[0] == "none" else 1))] \
+            if len(words) == 1 else None
     if not tokens or re.search(r"\d", rest):
         return None
     values = []

@@ -2,6 +2,7 @@
 
     python tests/answer_corpus/measure.py            # the graders of this checkout
     python tests/answer_corpus/measure.py --list     # and every unfair verdict
+    python tests/answer_corpus/measure.py --only heldout-2.toml   # one batch file alone
 
 Right answers rejected (graded close, wrong or asked again), wrong answers accepted (graded
 right), wrong answers given a "close". The figures in the review issue's closing note come from
@@ -22,12 +23,22 @@ from palace.review import graders
 
 def main() -> int:
     show = "--list" in sys.argv
+    only = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv[:-1] else None
     palace = load_palace()
-    cases = {}
-    for path in sorted(Path(__file__).parent.glob("*.toml")):
+    cases: dict[str, dict] = {}
+    paths = sorted(Path(__file__).parent.glob("*.toml"))
+    if only is not None:
+        paths = [path for path in paths if path.name == Path(only).name]
+        if not paths:
+            print(f"measure.py: no corpus file {only!r} in {Path(__file__).parent}")
+            return 2
+    for path in paths:  # a prompt in several files (a held-out batch) gets all their answers
         for case in tomllib.loads(path.read_text(encoding="utf-8"))["case"]:
-            cases[case["prompt"]] = case
-    counts = {"right": 0, "right rejected": 0, "wrong": 0, "wrong accepted": 0, "wrong close": 0}
+            merged = cases.setdefault(case["prompt"], {"prompt": case["prompt"]})
+            for want in ("right", "wrong", "close", "ask"):
+                merged.setdefault(want, []).extend(case.get(want, []))
+    counts = {"right": 0, "right rejected": 0, "wrong": 0, "wrong accepted": 0, "wrong close": 0,
+              "close": 0, "close missed": 0}
     for prompt in palace.prompts():
         case = cases.get(prompt.id)
         if case is None:
@@ -40,20 +51,22 @@ def main() -> int:
             from palace.live_code import compute_prediction
 
             context = {"expected_value": compute_prediction(prompt)}
-        for want in ("right", "wrong"):
+        for want in ("right", "wrong", "close"):
             for text in case[want]:
                 try:
                     got = graders.grade(prompt, text, **context).verdict
                 except Exception as exc:  # AskAgain (not in older graders) or a grader bug
                     got = type(exc).__name__
                 counts[want] += 1
-                unfair = (got != "right") if want == "right" else (got != "wrong")
+                unfair = got != want
                 if want == "right" and got != "right":
                     counts["right rejected"] += 1
                 elif want == "wrong" and got == "right":
                     counts["wrong accepted"] += 1
                 elif want == "wrong" and got == "close":
                     counts["wrong close"] += 1
+                elif want == "close" and got != "close":
+                    counts["close missed"] += 1
                 if unfair and show:
                     print(f"{prompt.id}: {text!r} should be {want}, graded {got}")
     right, wrong = counts["right"], counts["wrong"]
@@ -62,6 +75,7 @@ def main() -> int:
           f"({counts['right rejected'] / max(right, 1):.1%})")
     print(f"wrong answers accepted: {counts['wrong accepted']}; "
           f"given a close: {counts['wrong close']}")
+    print(f"spelling slips not graded close: {counts['close missed']} of {counts['close']}")
     return 0
 
 

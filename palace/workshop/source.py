@@ -12,7 +12,10 @@ changes so that a repair's `find` text is gone, `palace check` says so (`SourceD
 from __future__ import annotations
 
 import ast
+import builtins
+import dis
 import textwrap
+import types
 
 from palace.workshop.model import Exercise
 
@@ -42,6 +45,48 @@ def function_source(exercise: Exercise) -> str:
     return live_source(exercise.function)
 
 
+def _bound_names(lines: list[str] | tuple[str, ...]) -> set[str]:
+    """The names a block of import lines binds."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse("\n".join(lines))):
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            names |= {(alias.asname or alias.name).partition(".")[0] for alias in node.names}
+    return names
+
+
+def module_imports(exercise: Exercise) -> list[str]:
+    """Import lines for the real module's globals the function uses that the standard imports
+    and the exercise's own `imports` do not give (`build_learner`, `optim`, `weakref`…), so a
+    file made from the live source runs when the code grows a new helper. Made from the project's
+    code, never from exercise data."""
+    from palace.workshop.families import real_function
+
+    fn = real_function(exercise.function)
+    code = getattr(fn, "__code__", None)
+    if code is None:
+        return []
+    used: set[str] = set()
+    stack = [code]
+    while stack:  # the function and the lambdas, comprehensions and inner functions inside it
+        current = stack.pop()
+        used |= {ins.argval for ins in dis.get_instructions(current)
+                 if ins.opname in ("LOAD_GLOBAL", "LOAD_NAME")}
+        stack += [c for c in current.co_consts if isinstance(c, types.CodeType)]
+    given = _bound_names(STANDARD_IMPORTS) | _bound_names(exercise.imports) | set(dir(builtins))
+    module = fn.__module__
+    lines = []
+    for name in sorted(used - given):
+        if name not in fn.__globals__:
+            continue
+        value = fn.__globals__[name]
+        if isinstance(value, types.ModuleType):
+            real = value.__name__
+            lines.append(f"import {real}" if real == name else f"import {real} as {name}")
+        else:
+            lines.append(f"from {module} import {name}")
+    return lines
+
+
 def header(exercise: Exercise, what: str) -> str:
     lines = [
         f'"""Workshop {exercise.id} ({exercise.kind}): {exercise.title}',
@@ -55,6 +100,7 @@ def header(exercise: Exercise, what: str) -> str:
         "",
         *STANDARD_IMPORTS,
         *exercise.imports,
+        *module_imports(exercise),
         "",
         "",
         "",

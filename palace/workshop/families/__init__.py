@@ -12,7 +12,7 @@ A *family* is keyed by the function's reference ("dqn.agent:AgentDQN._sample_tar
   soft sync, say).
 
 One module per part of dqn registers its families (`preprocessing`, `network`, `agent`,
-`replay`, `schedules`); adding a function to the Workshop is one entry in one of them.
+`agent_init` (the constructor), `replay`, `schedules`); adding a function to the Workshop is one entry in one of them.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-MODULES = ("preprocessing", "network", "agent", "replay", "schedules")
+MODULES = ("preprocessing", "network", "agent", "agent_init", "replay", "schedules")
 
 
 @dataclass(frozen=True)

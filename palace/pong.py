@@ -343,7 +343,7 @@ def shipped_agent() -> Path:
 
     if not SHIPPED_AGENT.is_file():
         raise PalaceError(f"{SHIPPED_AGENT}: no trained agent in this install; give a checkpoint "
-                          "(palace train --preset pong) or use --random")
+                          "(palace train --preset pong makes one)")
     return SHIPPED_AGENT
 
 

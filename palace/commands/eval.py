@@ -11,12 +11,13 @@ from palace.commands.values import device_name, whole_number
 from palace.errors import PalaceError
 from palace.paths import check_target, write_file
 
-HELP = "evaluate a checkpoint: mean ± std return over N episodes, optionally a GIF of one"
+HELP = "evaluate a checkpoint (default: the shipped Pong agent): mean ± std return over N episodes, optionally a GIF of one"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("checkpoint", metavar="CHECKPOINT",
-                        help="a checkpoint file written by `palace train` (RUN_DIR/last or /best)")
+    parser.add_argument("checkpoint", metavar="CHECKPOINT", nargs="?", default=None,
+                        help="a checkpoint file written by `palace train` (RUN_DIR/last or "
+                             "/best; default: the trained Pong agent that ships with the palace)")
     parser.add_argument("--episodes", metavar="N", default="10",
                         help="episodes to play (default: 10)")
     parser.add_argument("--epsilon", metavar="E", default="0.05",
@@ -33,7 +34,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _check(args: argparse.Namespace) -> tuple[Path, int, float, int | None, Path | None]:
     """Every argument checked before torch is imported; a PalaceError (one line) otherwise."""
-    checkpoint = Path(args.checkpoint)
+    if args.checkpoint is None:
+        from palace.pong import shipped_agent
+
+        checkpoint = shipped_agent()
+    else:
+        checkpoint = Path(args.checkpoint)
     if not checkpoint.exists():
         raise PalaceError(f"{checkpoint}: no such checkpoint file")
     if checkpoint.is_dir():

@@ -41,7 +41,11 @@ def check_common(args: argparse.Namespace, checkpoint: str | None, no_agent: boo
     from palace.pong import load_pong_agent, shipped_agent
 
     try:
-        load_pong_agent(checkpoint or shipped_agent())
+        path = checkpoint or shipped_agent()
+    except PalaceError as exc:
+        raise PalaceError(f"{exc}, or use {no_agent_flag}") from None
+    try:
+        load_pong_agent(path)
     except (CheckpointError, OSError) as exc:
         raise PalaceError(" ".join(str(exc).split())) from None
 

@@ -6,6 +6,7 @@ import random
 import re
 
 import pytest
+from cartpole_runs import short_cartpole_run
 
 from palace.cli import main
 
@@ -13,17 +14,7 @@ from palace.cli import main
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory):
     """A real CartPole checkpoint from a short training run (the training session API)."""
-    from dqn.config import get_preset
-    from dqn.training import new_session
-
-    run = tmp_path_factory.mktemp("run")
-    config = get_preset("cartpole").with_overrides(
-        {"total_steps": "200", "episodes": "0", "learning_starts": "50", "batch_size": "16"})
-    session = new_session(config, run)
-    for _ in session.events():
-        pass
-    session.env.close()
-    return run / "last"
+    return short_cartpole_run(tmp_path_factory.mktemp("run"), steps=200) / "last"
 
 
 def _refused(capsys, argv: list[str]) -> str:

@@ -4,23 +4,14 @@ from __future__ import annotations
 
 import pytest
 import torch
+from cartpole_runs import short_cartpole_run
 
 from palace.cli import main
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    from dqn.config import get_preset
-    from dqn.training import new_session
-
-    run_dir = tmp_path_factory.mktemp("run")
-    config = get_preset("cartpole").with_overrides(
-        {"total_steps": "300", "episodes": "0", "learning_starts": "50", "batch_size": "16"})
-    session = new_session(config, run_dir)
-    for _ in session.events():
-        pass
-    session.close()
-    return run_dir
+    return short_cartpole_run(tmp_path_factory.mktemp("run"), steps=300)
 
 
 @pytest.mark.parametrize("precision", ["half", "full"])

@@ -118,3 +118,36 @@ def test_palace_check_places_the_grading_fields():
     assert "traps are for" in problems("choice", {"traps": ["a"]})[0]
     assert problems("recall", {"answers": ["1"], "tolerance": 2})[0].startswith("room.toml:7: ")
     assert problems("peg", {"tolerance": 0.1})
+
+
+CHOICES = [p for p in PROMPTS if p.kind == "choice"]
+
+
+def _right_is_the_only_longest(prompt) -> bool:
+    lengths = [len(option) for option in prompt.options]
+    right = lengths[ord(prompt.answer) - ord("a")]
+    return right == max(lengths) and lengths.count(right) == 1
+
+
+def test_choices_give_nothing_away_by_length_or_letter():
+    """A learner who always picks the longest option, or always one letter, must not pass:
+    the right option is the only longest in at most a quarter of the choice prompts, and no
+    letter is the TOML answer of more than 35 % of them (options are shuffled when shown too)."""
+    longest = [p.id for p in CHOICES if _right_is_the_only_longest(p)]
+    assert len(longest) <= len(CHOICES) // 4, (
+        f"{len(longest)} of {len(CHOICES)} choice prompts have the right option as the only "
+        f"longest (at most {len(CHOICES) // 4}): {longest}")
+    letters = [p.answer for p in CHOICES]
+    worst = max(set(letters), key=letters.count)
+    assert letters.count(worst) <= 0.35 * len(CHOICES), (worst, letters.count(worst))
+
+
+def test_the_length_check_counts_the_only_longest_option():
+    from types import SimpleNamespace
+
+    def prompt(answer: str, *options: str):
+        return SimpleNamespace(answer=answer, options=options)
+
+    assert _right_is_the_only_longest(prompt("b", "short", "the longest one", "middle"))
+    assert not _right_is_the_only_longest(prompt("b", "same length!", "same length!"))
+    assert not _right_is_the_only_longest(prompt("a", "short", "the longest one"))

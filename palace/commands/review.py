@@ -16,10 +16,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="new prompts per day (saved for next time; default 15)")
     parser.add_argument("--retention", type=float, metavar="R",
                         help="desired retention for scheduling, 0.70–0.99 (saved; default 0.9)")
-    parser.add_argument("--flip", nargs="?", const="all", metavar="KINDS",
-                        help="flip cards, Anki's way: show the answer and rate yourself, for "
-                             "every prompt or only these kinds (e.g. recall,order); ctrl+f "
-                             "switches in the review")
+    flip = parser.add_mutually_exclusive_group()
+    flip.add_argument("--flip", nargs="?", const="all", metavar="KINDS",
+                      help="flip cards, Anki's way: show the answer and rate yourself, for "
+                           "every prompt or only these kinds (e.g. recall,order); saved for "
+                           "next time; ctrl+f switches the current prompt's kind in the review")
+    flip.add_argument("--no-flip", action="store_true",
+                      help="typed answers for every kind again (clears the saved --flip)")
 
 
 def flip_kinds(text: str | None) -> bool | frozenset[str]:
@@ -58,7 +61,11 @@ def run(args: argparse.Namespace) -> int:
     from palace.review.session import scope_prompts
 
     palace = load_palace()
-    flip = flip_kinds(getattr(args, "flip", None))
+    flip: bool | frozenset[str] | None = flip_kinds(getattr(args, "flip", None))
+    if getattr(args, "no_flip", False):
+        flip = False
+    elif getattr(args, "flip", None) is None:
+        flip = None  # neither option: the review uses the saved setting
     # Open (and check) the database before the TUI starts, so a broken file is one line here.
     conn = store.connect()
     try:
@@ -69,6 +76,10 @@ def run(args: argparse.Namespace) -> int:
         if args.scope:
             args.scope = review_scope(palace, args.scope)
             scope_prompts(palace, args.scope)  # an unknown id is a one-line error
+        if flip is not None and not getattr(conn, "read_only", False):
+            from palace.review import flip as flip_setting
+
+            flip_setting.save(conn, flip)  # a read-only database: this sitting only
     finally:
         conn.close()
     from palace.screens.review import ReviewApp

@@ -26,6 +26,7 @@ from textual.screen import Screen
 from textual.widgets import Footer, Header, Input, Static
 
 from palace.errors import OneLineCrash, PalaceError
+from palace.review import flip as flip_setting
 from palace.review.graders import AskAgain, Grade
 from palace.review.scheduler import RATING_NAMES
 from palace.review.session import (
@@ -103,18 +104,19 @@ class ReviewScreen(Screen):
         Binding("enter", "accept", "Accept rating", show=False),
         Binding("o", "override", "I was right", show=False),
         Binding("space", "accept", "Show / accept", show=False),
-        Binding("ctrl+f", "toggle_flip", "Flip mode", priority=True),
+        Binding("ctrl+f", "toggle_flip", "Flip this kind", priority=True),
         Binding("u", "undo", "Undo", show=False),
         Binding("ctrl+z", "undo", "Undo", priority=True),  # works while typing, too
     ]
 
     def __init__(self, scope: str | None = None, *, new_limit: int | None = None,
-                 flip: bool | frozenset[str] = False) -> None:
+                 flip: bool | frozenset[str] | None = None) -> None:
         super().__init__()
         self.scope = scope
         self.new_limit = new_limit
-        # Flip-card mode (Anki's way): True for every prompt, or the kinds named
-        self.flip: bool | frozenset[str] = flip
+        # Flip-card mode (Anki's way): True for every prompt, or the kinds named; None: the
+        # setting saved in the review database (palace/review/flip.py), read on mount
+        self.flip: bool | frozenset[str] | None = flip
         self.session: ReviewSession | None = None
         self.view: PromptView | None = None
         self.phase = "loading"  # loading → asking → graded → … → done
@@ -153,6 +155,8 @@ class ReviewScreen(Screen):
             self.query_one("#question", Static).update(Text(f"Review unavailable: {exc}",
                                                             style="bold red"))
             return
+        if self.flip is None:
+            self.flip = flip_setting.load(self.session.conn)
         if getattr(self.session.conn, "read_only", False):
             self.notify("The review database is read-only (its file or folder is not "
                         "writable): you can review, but no rating is saved.",
@@ -406,13 +410,30 @@ class ReviewScreen(Screen):
                 self.notify("Your queued rating is saved.", title="Database free again")
 
     def _flips(self, prompt: Any) -> bool:
-        return self.flip is True or (bool(self.flip) and prompt.kind in self.flip)
+        return flip_setting.flips(self.flip or False, prompt.kind)
 
     def action_toggle_flip(self) -> None:
-        """Flip-card mode for every kind in this sitting, or off when it was on for all."""
-        self.flip = self.flip is not True
-        self.notify("Flip cards: show the answer and rate yourself." if self.flip else
-                    "Typed answers: the grader checks them.", title="Review mode")
+        """Flip cards on or off for the current prompt's kind (every kind when no prompt is
+        shown), saved in the review database for the next review."""
+        prompt = self.view.prompt if self.view is not None else None
+        all_kinds = {p.kind for p in self.app.palace.prompts()}
+        if prompt is None:
+            self.flip = self.flip is not True
+        else:
+            self.flip = flip_setting.toggled(self.flip or False, prompt.kind, all_kinds)
+        saved = " (saved)"
+        conn = self.session.conn if self.session is not None else None
+        try:
+            if conn is None or getattr(conn, "read_only", False):
+                saved = " (this review only: the database is read-only)"
+            else:
+                flip_setting.save(conn, self.flip)
+        except (DatabaseBusy, sqlite3.Error):
+            saved = " (not saved: the database is busy)"
+        what = "every kind" if prompt is None else f"{prompt.kind} prompts"
+        on = self.flip is True or (prompt is not None and self._flips(prompt))
+        self.notify(f"Flip cards for {what}: " + ("show the answer and rate yourself" if on else
+                    "typed answers, the grader checks them") + saved, title="Review mode")
         if self.phase == "asking" and self.view is not None:
             self.show_view(self.view)
 
@@ -511,7 +532,7 @@ class ReviewApp(OneLineCrash, App):
     BINDINGS = [Binding("ctrl+p", "command_palette", "Commands", show=False)]
 
     def __init__(self, palace: Any, scope: str | None = None,
-                 new_limit: int | None = None, flip: bool | frozenset[str] = False) -> None:
+                 new_limit: int | None = None, flip: bool | frozenset[str] | None = None) -> None:
         super().__init__()
         self.palace = palace
         self.scope = scope

@@ -52,7 +52,8 @@ def test_the_starting_file_fails_a_probe(exercise):
     assert failed
     if exercise.kind == "repair":
         assert not any("NotImplementedError" in r.message for r in failed)
-        assert any("known" in r.message for r in failed)  # a wrong Q-value, named
+        # a wrong Q-value, named, or right values that the agent's own games do not use
+        assert any("known" in r.message or "games earned" in r.message for r in failed)
 
 
 def test_a_plug_is_undone_after_the_trusted_run():
@@ -72,3 +73,21 @@ def test_the_missing_done_mask_shows_as_a_return_of_one_over_one_minus_gamma():
     value = float(line.split("= ")[1].split(",")[0])
     assert value > 2.0 and value < 1 / (1 - GAMMA) + 0.5
     assert np.isfinite(value)
+
+
+def test_the_agent_must_play_what_it_learned():
+    """The action probe also averages the agent's own training games: at ε = 0.2 a right
+    ε-greedy earns about 0.8 a game; the coin turned around (random 80 % of the time) 0.2."""
+    from palace.workshop.model import find_exercise
+    from palace.workshop.validate import load_code, plugged
+
+    probe = next(p for p in PROBES if p.plays)
+    ok, line = run_probe(probe)
+    earned = float(line.split("earned ")[1].split(" ")[0])
+    assert ok and 0.65 < earned < 0.95, line
+    exercise = find_exercise("pl-greedy-inverted")
+    with plugged(exercise, load_code(exercise, start_code(exercise))):
+        ok, line = run_probe(probe)
+    assert not ok and "the Q-values are right" in line, line
+    earned = float(line.split("earned ")[1].split(" ")[0])
+    assert 0.0 < earned < 0.4

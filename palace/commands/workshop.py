@@ -140,11 +140,21 @@ def check_once(exercise, levels, keep_warm: bool = False) -> bool:
         print(f"not yet ({report.seconds:.1f} s). "
               + (f"First failing case: {first['name']}: {first['message']}" if first else (report.error or ""))
               + f"\nA hint: palace workshop hint {exercise.id}")
+    print(timing_line(report))
     if whole:
         record_check(exercise.id, report.passed, report.levels_passed())
     if report.curves:
         _show_curves(exercise, report.curves[0])
     return report.passed
+
+
+def timing_line(report) -> str:
+    """'time: 14.2 s to start (the check's process loads torch) · level 1 2.0 s · level 2 21.5 s'."""
+    parts = []
+    if report.startup_seconds is not None:
+        parts.append(f"{report.startup_seconds:.1f} s to start (the check's process loads torch)")
+    parts += [f"level {level} {seconds:.1f} s" for level, seconds in report.level_seconds.items()]
+    return "time: " + (" · ".join(parts) if parts else f"{report.seconds:.1f} s in all")
 
 
 def _show_curves(exercise, yours: dict) -> None:

@@ -49,6 +49,7 @@ class WorkshopScreen(Screen):
         Binding("w", "watch", "Watch", tooltip="Check again whenever the file is saved"),
         Binding("x", "reset", "Reset", show=False, tooltip="Back to the starting file (press twice)"),
         Binding("o", "solution", "Solution", tooltip="The project's own code, after a pass"),
+        Binding("a", "all", "All", show=False, tooltip="Every exercise (from a card: not only its own)"),
         Binding("escape", "app.pop_screen", "Back"),
         Binding("question_mark", "app.help", "Help", key_display="?"),
     ]
@@ -65,6 +66,7 @@ class WorkshopScreen(Screen):
         self._watch_stop: threading.Event | None = None
         self._watching: str | None = None
         self._shown_id: str | None = None
+        self._keep: str | None = None
 
     def compose(self) -> ComposeResult:
         yield Header()
@@ -79,7 +81,8 @@ class WorkshopScreen(Screen):
 
     def on_mount(self) -> None:
         self.title = "Workshop"
-        self.sub_title = "write and repair the DQN yourself"
+        self.sub_title = (f"the exercises of card {self.card_id} (a: all of them)" if self.card_id
+                          else "write and repair the DQN yourself")
         self.load()
         self.warm()
 
@@ -102,6 +105,8 @@ class WorkshopScreen(Screen):
 
         try:
             exercises = load_exercises()
+            if self.card_id:  # opened from a card: that card's exercises (a shows them all)
+                exercises = [e for e in exercises if e.card == self.card_id] or exercises
             progress = load_progress()
         except Exception as exc:  # a damaged progress file or exercise: say so, stay open
             self.app.call_from_thread(self._show_detail, Text(f"The Workshop cannot open: {exc}", style="red"))
@@ -121,6 +126,9 @@ class WorkshopScreen(Screen):
                                       id=exercise.id))
         if highlighted is None and self.card_id:
             highlighted = next((i for i, e in enumerate(exercises) if e.card == self.card_id), None)
+        if self._keep is not None:  # the list grew (a: all): keep the exercise that was chosen
+            highlighted = next((i for i, e in enumerate(exercises) if e.id == self._keep), highlighted)
+            self._keep = None
         if exercises:
             options.highlighted = highlighted or 0
             options.focus()
@@ -174,6 +182,16 @@ class WorkshopScreen(Screen):
             text.append("watching: saved changes are checked\n", style="green")
         text.append("c check · e edit · h hint · d diff · w watch · x reset · o solution", style="dim")
         self._show_detail(text)
+
+    def action_all(self) -> None:
+        """From a card's own exercises to every exercise, the same one still chosen."""
+        if self.card_id is None:
+            return
+        current = self.current
+        self.card_id = None
+        self._keep = current.id if current is not None else None
+        self.sub_title = "write and repair the DQN yourself"
+        self.load()
 
     # ---- checks
     def action_check(self) -> None:

@@ -48,14 +48,25 @@ def call(run: Callable[[Callable[..., Any]], Any], fn: Callable[..., Any],
         return Raised(type(exc).__name__, message + where_raised(exc, learner_file))
 
 
+def expected_results(function: str, reference: Callable[..., Any]) -> list[Any]:
+    """What the project's own function gives on every case (to check several files against)."""
+    return [call(case.run, reference) for case in get_family(function).cases()]
+
+
 def run_level1(function: str, reference: Callable[..., Any], learner: Callable[..., Any],
-               learner_file: str | None = None) -> Iterator[CaseResult]:
-    for case in get_family(function).cases():
-        expected = call(case.run, reference)
+               learner_file: str | None = None, *, expected: list[Any] | None = None,
+               stop_at_failure: bool = False) -> Iterator[CaseResult]:
+    """One result per case; `expected` (from expected_results) spares running the project's
+    function again, `stop_at_failure` ends at the first failing case (palace check only asks
+    whether a starting file fails one)."""
+    for index, case in enumerate(get_family(function).cases()):
+        expected_here = call(case.run, reference) if expected is None else expected[index]
         got = call(case.run, learner, learner_file)
         check = case.check or compare
         if isinstance(got, Raised) and case.check is not None:
             problem: str | None = f"raised {got.type_name}: {got.message}"
         else:
-            problem = check(expected, got)
+            problem = check(expected_here, got)
         yield CaseResult(1, case.name, problem is None, problem or "")
+        if stop_at_failure and problem is not None:
+            return

@@ -13,7 +13,10 @@ Andy Jones, "Debugging RL, Without the Agonizing Pain", 2021):
    (bootstrapping from the target works);
 4. discounting: three steps, reward 1 at the end: Q = γ², γ, 1;
 5. action-dependent reward: one state, action 1 pays +1, action 0 pays −1: Q = (−1, +1)
-   (ŷ reads the action taken, and exploration tries both).
+   (ŷ reads the action taken, and exploration tries both); and the agent plays what it learned:
+   over the last `PLAY_WINDOW` training episodes, at ε = 0.2, a right ε-greedy earns
+   (1 − ε)·1 + ε·0 = 0.8 a game on average; it must earn at least `PLAY_MIN` (an inverted coin,
+   random 80 % of the time, earns 0.2).
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ import torch
 GAMMA = 0.9
 TOLERANCE = 0.15
 STEPS = 300  # ~260 updates: a few seconds per probe on a busy 2-core CPU
+PLAY_WINDOW = 150  # the last training episodes (ε at its floor) whose rewards are averaged
+PLAY_MIN = 0.5  # 0.8 expected at ε = 0.2, the inverted coin 0.2: 3.7 standard errors from each
 
 
 class ProbeEnv(gym.Env):
@@ -72,6 +77,7 @@ class Probe:
     n_actions: int
     # (observation, action, known Q)
     expect: tuple[tuple[float, int, float], ...]
+    plays: bool = False  # also check the training episodes' rewards (PLAY_MIN)
 
 
 PROBES = (
@@ -81,8 +87,8 @@ PROBES = (
     Probe("one-step delay: Q = γ, then 1", lambda: ProbeEnv(2), 1, ((0.0, 0, GAMMA), (1.0, 0, 1.0))),
     Probe("discounting over 3 steps: Q = γ², γ, 1", lambda: ProbeEnv(3), 1,
           ((0.0, 0, GAMMA ** 2), (0.5, 0, GAMMA), (1.0, 0, 1.0))),
-    Probe("action-dependent reward: Q = (−1, +1)", lambda: ProbeEnv(1, n_actions=2, action_reward=True), 2,
-          ((0.0, 0, -1.0), (0.0, 1, 1.0))),
+    Probe("action-dependent reward: Q = (−1, +1), and played", lambda: ProbeEnv(1, n_actions=2,
+          action_reward=True), 2, ((0.0, 0, -1.0), (0.0, 1, 1.0)), plays=True),
 )
 
 
@@ -101,6 +107,7 @@ def probe_config(steps: int, **overrides: Any):
 def run_probe(probe: Probe, steps: int = STEPS, **overrides: Any) -> tuple[bool, str]:
     """Train on one probe; (passed, one line with the worst Q-value)."""
     from dqn.agent import AgentDQN
+    from dqn.events import EpisodeEvent
     from dqn.replay import build_replay_buffer
 
     torch.manual_seed(0)
@@ -109,8 +116,8 @@ def run_probe(probe: Probe, steps: int = STEPS, **overrides: Any) -> tuple[bool,
     env = probe.make()
     agent = AgentDQN(config, (1,), probe.n_actions, device="cpu")
     buffer = build_replay_buffer(config, (1,))
-    for _ in agent.train(env, buffer, steps=steps):
-        pass
+    rewards = [event.total_reward for event in agent.train(env, buffer, steps=steps)
+               if isinstance(event, EpisodeEvent)]
     worst, worst_line = 0.0, ""
     for obs, action, want in probe.expect:
         q = agent.q_values(np.array([obs], dtype=np.float32))
@@ -122,6 +129,14 @@ def run_probe(probe: Probe, steps: int = STEPS, **overrides: Any) -> tuple[bool,
             worst, worst_line = error, f"Q(s={obs:g}, a={action}) = {got:.3f}, known {want:.3f}"
     if worst > TOLERANCE:
         return False, f"{worst_line} after {steps} steps (tolerance {TOLERANCE})"
+    if probe.plays:
+        recent = rewards[-PLAY_WINDOW:]
+        earned = float(np.mean(recent)) if recent else 0.0
+        if earned < PLAY_MIN:
+            return False, (f"the Q-values are right, but the agent's own games earned {earned:.2f} on "
+                           f"average over its last {len(recent)} (at ε = {config.epsilon_min:g} a "
+                           f"right ε-greedy earns {1 - config.epsilon_min:.1f}; at least {PLAY_MIN})")
+        worst_line += f"; its last {len(recent)} games earned {earned:.2f} on average"
     return True, f"{worst_line} (within {TOLERANCE})"
 
 

@@ -41,6 +41,8 @@ class CheckReport:
     levels_started: list[int] = field(default_factory=list)
     error: str | None = None
     seconds: float = 0.0
+    startup_seconds: float | None = None  # from the start to the first level (the child's imports)
+    level_seconds: dict[int, float] = field(default_factory=dict)  # wall time of each level run
 
     @property
     def passed(self) -> bool:
@@ -160,6 +162,12 @@ def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None
     timer = threading.Timer(limit, kill)
     timer.start()
     done = False
+    current: list[Any] = []  # (level, when it started) of the level running now
+
+    def end_level(now: float) -> None:
+        if current:
+            level, since = current.pop()
+            report.level_seconds[level] = round(now - since, 2)
     try:
         assert child.process.stdout is not None
         for line in child.process.stdout:
@@ -170,15 +178,21 @@ def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None
             if not isinstance(event, dict) or "type" not in event:
                 continue
             kind = event["type"]
+            now = time.perf_counter()
             if kind == "case":
                 report.cases.append(event)
             elif kind == "level":
+                end_level(now)
+                if report.startup_seconds is None:
+                    report.startup_seconds = round(now - started, 2)
                 report.levels_started.append(int(event["level"]))
+                current.append((int(event["level"]), now))
             elif kind == "curve":
                 report.curves.append(event)
             elif kind == "error":
                 report.error = str(event.get("message", "the check failed"))
             elif kind == "done":
+                end_level(now)
                 done = True
             if on_event is not None:
                 on_event(event)

@@ -45,14 +45,17 @@ def plugged(exercise: Exercise, fn: Callable[..., Any]) -> Iterator[None]:
             undo()
 
 
-def run_trusted(exercise: Exercise, text: str, level: int) -> list[Any]:
-    """CaseResults of one level for a text made from project source, in this process."""
+def run_trusted(exercise: Exercise, text: str, level: int, *, expected: list[Any] | None = None,
+                stop_at_failure: bool = False) -> list[Any]:
+    """CaseResults of one level for a text made from project source, in this process (level 1
+    may be given the real function's `expected` results and stop at the first failure)."""
     from palace.workshop.families import get_family, real_function
     from palace.workshop.level1 import run_level1
 
     fn = load_code(exercise, text)
     if level == 1:
-        return list(run_level1(exercise.function, real_function(exercise.function), fn))
+        return list(run_level1(exercise.function, real_function(exercise.function), fn,
+                               expected=expected, stop_at_failure=stop_at_failure))
     overrides = get_family(exercise.function).probe_overrides
     with plugged(exercise, fn):
         if level == 2:
@@ -81,7 +84,12 @@ def check_workshop(root: Path, palace: Palace | None, issues: list[Issue],
     except Exception:  # noqa: BLE001 - no content of our own found: treat the folder as foreign
         own = False
     run_levels = run_levels and own
+    from palace.workshop.families import real_function
+    from palace.workshop.level1 import expected_results
+
     exercises = parse_workshop(root / "workshop", issues)
+    expected: dict[str, list[Any]] = {}  # function → the real function's result per case
+    references: dict[str, list[Any]] = {}  # function → the reference's CaseResults
     per_room: dict[str, int] = {}
     known = set(known_functions())
     for exercise in exercises:
@@ -111,8 +119,16 @@ def check_workshop(root: Path, palace: Palace | None, issues: list[Issue],
         if problems or not run_levels:
             continue
         try:
-            reference = run_trusted(exercise, reference_code(exercise), 1)
-            start = run_trusted(exercise, start_code(exercise), 1)
+            # The real function runs once per function, the reference once per function (its
+            # code is the same for every exercise of it), each starting file until it fails.
+            if exercise.function not in expected:
+                expected[exercise.function] = expected_results(
+                    exercise.function, real_function(exercise.function))
+                references[exercise.function] = run_trusted(
+                    exercise, reference_code(exercise), 1, expected=expected[exercise.function])
+            reference = references[exercise.function]
+            start = run_trusted(exercise, start_code(exercise), 1,
+                                expected=expected[exercise.function], stop_at_failure=True)
         except Exception as exc:  # noqa: BLE001 - report, never crash the whole check
             bad(f"level 1 could not run: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
             continue

@@ -3,8 +3,9 @@
 The loader (`palace.content.parse_palace`) reports what stops the palace from being built;
 this module adds everything that keeps the cards true and complete: unknown keys (likely typos),
 id forms, route numbers, code and demo references, cloze fragments against the live source,
-`predict` functions that run, placeholders, pegs and the major system, and the minimums of the
-issue (6 cards per room, 3 prompts per card, every prompt kind used).
+`predict` functions that run, placeholders, pegs and the major system, and the palace's
+minimums (6 cards per room, 3 prompts per card, every prompt kind used). What is particular to
+a prompt kind is checked by the kind itself (`check` in palace/review/kinds/).
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ import difflib
 import importlib
 import inspect
 import re
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,8 +23,6 @@ from palace.content import (
     CARD_FIELDS,
     PLACEHOLDER,
     PROMPT_COMMON,
-    PROMPT_FIELDS,
-    PROMPT_KINDS,
     ROOM_FIELDS,
     SLUG,
     TEXT_FIELDS,
@@ -38,7 +36,8 @@ from palace.content import (
     ref_problem,
 )
 from palace.errors import PalaceError
-from palace.live_code import compute_prediction, live_source
+from palace.live_code import live_source
+from palace.review import kinds
 
 MIN_CARDS_PER_ROOM = 6
 MIN_PROMPTS_PER_CARD = 3
@@ -102,7 +101,7 @@ def _unknown_keys(table: dict[str, Any], known: set[str], where: str,
             issues.append(Issue(shown, at(key), f"{where}: unknown key {key!r}{hint}"))
 
 
-def _foreign_function(ref: str) -> str | None:
+def foreign_function(ref: str) -> str | None:
     """A compute reference must name a function defined in its own module: one merely imported
     there (`palace.x:os.getcwd`, `palace.x:tempfile.mkdtemp`) is refused before it is called."""
     from palace.live_code import resolve_ref
@@ -114,10 +113,6 @@ def _foreign_function(ref: str) -> str | None:
         return (f"compute {ref} is not a function defined in {module_name} "
                 "(only the module's own functions are run)")
     return None
-
-
-def _normalise(text: str) -> str:
-    return " ".join(text.split())
 
 
 class _Checker:
@@ -188,15 +183,17 @@ class _Checker:
                          f"at least {MIN_CARDS_PER_ROOM} are needed")
             for ci, card in enumerate(cards):
                 self.check_card(room.id, ci, card, lines, shown)
-        unused = [k for k in PROMPT_KINDS if k not in self.kinds_used]
+        unused = [k for k in kinds.names() if k not in self.kinds_used]
         if unused and palace.rooms:
             self.add(display_path(self.root / "palace.toml"), 1,
                      f"prompt kind{'s' if len(unused) > 1 else ''} never used: {', '.join(unused)}")
 
-    def check_text(self, table: dict[str, Any], at: Callable[[str | None], int], shown: str) -> None:
-        """Placeholders in the text fields are known; required text is not blank."""
+    def check_text(self, table: dict[str, Any], at: Callable[[str | None], int], shown: str,
+                   kind_text: frozenset[str] = frozenset()) -> None:
+        """Placeholders in the text fields (and a prompt kind's `kind_text`) are known;
+        required text is not blank."""
         for key, value in table.items():
-            if key not in TEXT_FIELDS:
+            if key not in TEXT_FIELDS and key not in kind_text:
                 continue
             texts = value if isinstance(value, list) else [value]
             for text in texts:
@@ -283,116 +280,53 @@ class _Checker:
             return  # the loader reported it
         if not (prompt_id.startswith(card_id + ".") and SLUG.match(prompt_id[len(card_id) + 1:])):
             self.add(shown, at("id"), f"prompt id {prompt_id!r} must be '{card_id}.<slug>'")
-        if not isinstance(kind, str) or kind not in PROMPT_FIELDS:
+        if not isinstance(kind, str) or kind not in kinds.names():
             return  # the loader reported it
         self.kinds_used.add(kind)
         where = f"prompt {prompt_id}"
-        _unknown_keys(prompt, set(PROMPT_COMMON) | set(PROMPT_FIELDS[kind]), f"{where} ({kind})",
+        spec = kinds.get(kind)
+        _unknown_keys(prompt, set(PROMPT_COMMON) | set(spec.fields), f"{where} ({kind})",
                       at, shown, self.issues)
-        self.check_text(prompt, at, shown)
-        check = getattr(self, f"check_{kind}")
-        check(where, card, prompt, at, shown)
+        self.check_text(prompt, at, shown, spec.text_fields)
+        spec.check(self, where, card, prompt, at, shown)
         self.check_grading_fields(where, kind, prompt, at, shown)
 
-    def check_grading_fields(self, where: str, kind: str, prompt: dict, at: Callable,
-                             shown: str) -> None:
-        """traps (any kind but choice/order/peg), accept (cloze) and tolerance (a number's
-        relative tolerance, recall/predict): where they may be, and no trap that is right."""
+    def check_grading_fields(self, where: str, kind_name: str, prompt: dict,
+                             at: Callable, shown: str) -> None:
+        """traps, accept and tolerance (a number's relative tolerance) only on the kinds that
+        take them (`takes_traps`…), and no trap that is a right answer."""
         from palace.review.answers import normalise_text
 
+        kind = kinds.get(kind_name)
+
+        def taking(flag: str) -> list[str]:
+            return [k.name for k in kinds.all_kinds() if getattr(k, flag)]
+
         traps, accept, tolerance = (prompt.get(k) for k in ("traps", "accept", "tolerance"))
-        if accept is not None and kind != "cloze":
-            self.add(shown, at("accept"), f"{where}: accept is for cloze prompts (recall lists "
-                     "its answers)")
-        if traps is not None and kind not in ("recall", "cloze", "predict"):
-            self.add(shown, at("traps"), f"{where}: traps are for recall, cloze and predict "
-                     "prompts (a wrong option is already a trap)")
-        if tolerance is not None and (kind not in ("recall", "predict") or not
+        if accept is not None and not kind.takes_accept:
+            self.add(shown, at("accept"), f"{where}: accept is for "
+                     f"{kinds.joined(taking('takes_accept'), 'or')} prompts (recall lists its "
+                     "answers)")
+        if traps is not None and not kind.takes_traps:
+            self.add(shown, at("traps"), f"{where}: traps are for "
+                     f"{kinds.joined(taking('takes_traps'))} prompts (a wrong option is "
+                     "already a trap)")
+        if tolerance is not None and (not kind.takes_tolerance or not
                                       isinstance(tolerance, int | float) or
                                       not 0 <= tolerance < 0.5):
             self.add(shown, at("tolerance"), f"{where}: tolerance is a relative tolerance "
-                     "0 <= t < 0.5 for a recall or predict number")
+                     f"0 <= t < 0.5 for a {kinds.joined(taking('takes_tolerance'), 'or')} number")
         def listed(value: Any) -> list[Any]:  # a wrong type is the loader's to report
             return value if isinstance(value, list) else []
 
-        right = [a for a in listed(prompt.get("answers")) + [prompt.get("fragment") or ""]
-                 + listed(accept) if isinstance(a, str)]
+        right = kind.right_answers(prompt) + [a for a in listed(accept) if isinstance(a, str)]
         for trap in listed(traps):
             if not isinstance(trap, str) or not trap.strip():
                 self.add(shown, at("traps"), f"{where}: a trap is blank")
             elif normalise_text(trap) in {normalise_text(a) for a in right}:
                 self.add(shown, at("traps"), f"{where}: trap {trap!r} is also a right answer")
 
-    # ------------------------------------------------------------ one method per prompt kind
-
-    def check_recall(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
-        answers = prompt.get("answers")
-        if isinstance(answers, list) and not [a for a in answers if isinstance(a, str) and a.strip()]:
-            self.add(shown, at("answers"), f"{where}: answers is empty")
-
-    def check_choice(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
-        options, answer = prompt.get("options"), prompt.get("answer")
-        if not isinstance(options, list) or not isinstance(answer, str):
-            return
-        if len(options) < 2:
-            self.add(shown, at("options"), f"{where}: a choice needs at least 2 options")
-        letters = "abcdefghijklmnopqrstuvwxyz"[: len(options)]
-        if len(answer.strip()) != 1 or answer.strip().lower() not in letters:
-            self.add(shown, at("answer"), f"{where}: answer {answer!r} is not the letter of an "
-                     f"option (a..{letters[-1] if letters else 'a'})")
-
-    def check_order(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
-        items = prompt.get("items")
-        if isinstance(items, list):
-            if len(items) < 3:
-                self.add(shown, at("items"), f"{where}: an order prompt needs at least 3 items")
-            if len(set(items)) != len(items):
-                self.add(shown, at("items"), f"{where}: items repeat, so their order is ambiguous")
-
-    def check_cloze(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
-        ref, fragment = prompt.get("code"), prompt.get("fragment")
-        if not isinstance(ref, str) or not isinstance(fragment, str):
-            return
-        card_code = card.get("code") if isinstance(card.get("code"), list) else []
-        if ref not in card_code:
-            self.add(shown, at("code"), f"{where}: code {ref!r} is not one of the card's code refs")
-        if not fragment.strip():
-            self.add(shown, at("fragment"), f"{where}: fragment is empty")
-            return
-        source = self.source(ref, shown, at("code"))
-        if source is not None and _normalise(fragment) not in _normalise(source):
-            self.add(shown, at("fragment"), f"{where}: cloze fragment {_normalise(fragment)!r} "
-                     f"is no longer in the live source of {ref}")
-
-    def check_predict(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
-        from palace.content import Prompt
-
-        ref = prompt.get("compute")
-        if not isinstance(ref, str) or ref_problem(ref) is not None:
-            return  # the loader reported it; nothing outside the project's packages is run
-        probe = Prompt(id=str(prompt.get("id")), card_id="", room_id="", kind="predict",
-                       question="", compute=ref)
-        self._import_engines()
-        started = time.perf_counter()
-        try:
-            problem = _foreign_function(ref)
-            if problem is not None:
-                self.add(shown, at("compute"), f"{where}: {problem}")
-                return
-            value = compute_prediction(probe)
-        except PalaceError as exc:  # it does not resolve: the message names prompt and ref
-            self.add(shown, at("compute"), str(exc))
-            return
-        except Exception as exc:
-            self.add(shown, at("compute"), f"{where}: compute {ref} failed: {type(exc).__name__}: {exc}")
-            return
-        seconds = time.perf_counter() - started
-        if seconds > SLOW_PREDICT_S:
-            self.slow.append((ref, seconds))
-        if value is None:
-            self.add(shown, at("compute"), f"{where}: compute {ref} returned no value")
-
-    def _import_engines(self) -> None:
+    def import_engines(self) -> None:
         """Import torch and gymnasium once, so their start-up is not timed as a slow predict."""
         if not getattr(self, "_engines_imported", False):
             self._engines_imported = True
@@ -401,14 +335,6 @@ class _Checker:
                     importlib.import_module(name)
                 except ImportError:
                     pass
-
-    def check_peg(self, where: str, card: dict, prompt: dict, at: Callable, shown: str) -> None:
-        number, direction = prompt.get("number"), prompt.get("direction")
-        if isinstance(number, str) and number not in self.pegs():
-            self.add(shown, at("number"), f"{where}: number {number!r} has no peg in major.toml")
-        if direction not in ("to_word", "to_number"):
-            self.add(shown, at("direction"), f"{where}: direction {direction!r} must be "
-                     "'to_word' or 'to_number'")
 
     # ------------------------------------------------------------ major.toml
 

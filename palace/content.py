@@ -24,8 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from palace.errors import PalaceError
-
-PROMPT_KINDS = ("recall", "choice", "order", "cloze", "predict", "peg")
+from palace.review import kinds
 
 # Content may name code only inside the project's own packages: a `code`, `demo`, cloze `code`
 # or `compute` reference is "module:qualname" with the module one of these or below them.
@@ -83,6 +82,17 @@ class Prompt:
     accept: tuple[str, ...] = ()  # cloze: other writings of the fragment that are also right
     tolerance: float = 0.0  # relative, for a measured or rounded number only (exact if 0)
     line: int = 0
+    # A registered kind's own fields that are not attributes above: ((name, value), ...).
+    extra: tuple[tuple[str, Any], ...] = ()
+
+    def field(self, name: str) -> Any:
+        """A field by name: an attribute above, or one of `extra` (KeyError if neither)."""
+        if name in self.__dataclass_fields__ and name != "extra":
+            return getattr(self, name)
+        for key, value in self.extra:
+            if key == name:
+                return value
+        raise KeyError(name)
 
 
 @dataclass(frozen=True)
@@ -389,18 +399,11 @@ CARD_FIELDS = {"id": (str, True), "object": (str, True), "concept": (str, True),
 PROMPT_COMMON = {"id": (str, True), "kind": (str, True), "question": (str, True),
                  "explain": (str, False), "traps": (list, False), "tolerance": (float, False),
                  "accept": (list, False)}
-PROMPT_FIELDS = {  # the fields each kind needs (all required)
-    "recall": {"answers": list},
-    "choice": {"options": list, "answer": str},
-    "order": {"items": list},
-    "cloze": {"code": str, "fragment": str},
-    "predict": {"compute": str},
-    "peg": {"number": str, "direction": str},
-}
-# Fields filled from dqn.config when shown (ids, references and code fragments are not).
+# The fields each kind needs (all required) are its `fields` in palace/review/kinds/.
+# Fields filled from dqn.config when shown (ids, references and code fragments are not); a
+# prompt's kind adds its own `text_fields` (recall's answers, choice's options, order's items).
 TEXT_FIELDS = ("name", "topic", "intro", "object", "concept", "story", "meaning", "why",
-               "formula", "paper_check", "question", "answers", "options", "items", "explain",
-               "traps")
+               "formula", "paper_check", "question", "explain", "traps")
 
 
 def _typed(table: dict[str, Any], spec: dict[str, tuple[type, bool]], where: str,
@@ -459,6 +462,10 @@ def _fill(value: Any, fill: bool) -> Any:
     return fill_placeholders(value) if isinstance(value, str) else value
 
 
+def _tupled(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
 def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | None:
     """One room file → Room, appending its structural problems (fatal) to `issues`."""
     shown = display_path(path)
@@ -482,19 +489,24 @@ def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | Non
             pwhere = f"prompt {praw.get('id', fallback)!s}"
             if not _typed(praw, PROMPT_COMMON, pwhere, at, shown, issues):
                 continue
-            kind = praw["kind"]
-            if kind not in PROMPT_FIELDS:
-                issues.append(Issue(shown, at("kind"), f"{pwhere}: unknown kind {kind!r} "
-                                    f"(kinds: {', '.join(PROMPT_KINDS)})", True))
+            try:
+                kind = kinds.get(praw["kind"])
+            except KeyError:
+                issues.append(Issue(shown, at("kind"), f"{pwhere}: unknown kind {praw['kind']!r} "
+                                    f"(kinds: {', '.join(kinds.names())})", True))
                 continue
-            if not _typed(praw, {k: (t, True) for k, t in PROMPT_FIELDS[kind].items()},
-                          f"{pwhere} ({kind})", at, shown, issues):
+            if not _typed(praw, {k: (t, True) for k, t in kind.fields.items()},
+                          f"{pwhere} ({kind.name})", at, shown, issues):
                 continue
             if not _check_refs(praw, ("code", "compute"), pwhere, at, shown, issues):
                 continue
-            known = {k: _fill(v, fill and k in TEXT_FIELDS) for k, v in praw.items()
-                     if k in Prompt.__dataclass_fields__ and k not in ("card_id", "room_id", "line")}
-            prompts.append(Prompt(card_id=raw["id"], room_id=room_id, line=at("id"), **known))
+            own = set(Prompt.__dataclass_fields__) - {"card_id", "room_id", "line", "extra"}
+            texts = set(TEXT_FIELDS) | kind.text_fields
+            known = {k: _fill(v, fill and k in texts) for k, v in praw.items() if k in own}
+            extra = tuple((k, _tupled(_fill(praw[k], fill and k in texts)))
+                          for k in kind.fields if k not in own)
+            prompts.append(Prompt(card_id=raw["id"], room_id=room_id, line=at("id"),
+                                  extra=extra, **known))
         fields = {k: _fill(v, fill and k in TEXT_FIELDS) for k, v in raw.items()
                   if k in CARD_FIELDS and k != "prompts"}
         fields["code"] = tuple(raw.get("code", ()))

@@ -27,18 +27,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def flip_kinds(text: str | None) -> bool | frozenset[str]:
     """--flip's value: True for every kind, or the kinds named; PalaceError on an unknown one."""
-    from palace.content import PROMPT_KINDS
     from palace.errors import PalaceError
+    from palace.review.kinds import names
 
     if text is None:
         return False
     if text.strip().lower() == "all":
         return True
     kinds = frozenset(k.strip().lower() for k in text.split(",") if k.strip())
-    unknown = sorted(kinds - set(PROMPT_KINDS))
+    unknown = sorted(kinds - set(names()))
     if not kinds or unknown:
         raise PalaceError(f"--flip {text!r}: unknown prompt kind {', '.join(unknown) or '(none)'}"
-                          f" (kinds: {', '.join(PROMPT_KINDS)}, or all)")
+                          f" (kinds: {', '.join(names())}, or all)")
     return kinds
 
 

@@ -552,27 +552,16 @@ def grade(
     option_order: Sequence[int] | None = None,
     palace_word: str | None = None,
     word_to_number: Callable[[str], str] | None = None,
+    **context: Any,
 ) -> Grade:
-    """Grade `given` for `prompt` (any object with the Prompt fields of docs/CONTENT.md).
+    """Grade `given` for `prompt` (any object with the Prompt fields of docs/CONTENT.md) by
+    its kind's grader (palace/review/kinds/), with what `prepare` left in the view's
+    grade_context (a kind of its own may add keys); ValueError for an unknown kind.
 
     Raises AskAgain when `given` is not an answer to this prompt (the screen asks again)."""
-    kind = prompt.kind
-    traps = tuple(getattr(prompt, "traps", ()) or ())
-    tolerance = float(getattr(prompt, "tolerance", 0.0) or 0.0)
-    if kind == "recall":
-        return grade_recall(list(prompt.answers or []), given, traps=traps, tolerance=tolerance)
-    if kind == "choice":
-        return grade_choice(list(prompt.options or []), prompt.answer or "", given, option_order)
-    if kind == "order":
-        return grade_order(list(prompt.items or []), given, shown_order)
-    if kind == "cloze":
-        return grade_cloze(prompt.fragment or "", given, traps=traps,
-                           accept=tuple(getattr(prompt, "accept", ()) or ()))
-    if kind == "predict":
-        return grade_predict(expected_value, given, traps=traps, tolerance=tolerance)
-    if kind == "peg":
-        if word_to_number is None or palace_word is None:
-            raise ValueError("a peg prompt needs palace_word and word_to_number")
-        return grade_peg(str(prompt.number), prompt.direction or "to_word", palace_word, given,
-                         word_to_number)
-    raise ValueError(f"prompt {getattr(prompt, 'id', '?')}: unknown kind {kind!r}")
+    from palace.review import kinds
+
+    context.update(expected_value=expected_value, shown_order=shown_order,
+                   option_order=option_order, palace_word=palace_word,
+                   word_to_number=word_to_number)
+    return kinds.of(prompt).grade(prompt, given, context)

@@ -17,13 +17,13 @@ from datetime import datetime, timedelta
 from typing import Any
 
 from palace.errors import PalaceError
-from palace.review import graders, scheduler, store
+from palace.review import graders, kinds, scheduler, store
 from palace.review.graders import Grade
+from palace.review.kinds.cloze import BLANK as CLOZE_BLANK  # noqa: F401 - re-exported
 from palace.review.scheduler import RatingResult
 
 # Learning steps (1 and 10 minutes in fsrs) come back inside the same sitting, as in Anki.
 LEARN_AHEAD = timedelta(minutes=20)
-CLOZE_BLANK = "▁▁▁▁"
 
 
 def local_midnight_utc(now: datetime) -> datetime:
@@ -90,15 +90,10 @@ def shuffled_order(prompt_id: str, n: int) -> list[int]:
 
 
 def shuffle_options(view: PromptView, rng: random.Random | None = None) -> None:
-    """Shuffle a choice prompt's options afresh (every time it is shown, so the position of
-    the right option is never something to remember); the letter typed maps to this order."""
-    prompt = view.prompt
-    if prompt.kind != "choice" or view.problem:
-        return
-    order = list(range(len(prompt.options)))
-    (rng or random.Random()).shuffle(order)
-    view.grade_context["option_order"] = order
-    view.lines = [f"{graders.option_letter(k)}) {prompt.options[i]}" for k, i in enumerate(order)]
+    """Each time the prompt is shown: its kind may change the view (a choice shuffles its
+    options afresh, so the position of the right option is never something to remember)."""
+    if not view.problem:
+        kinds.of(view.prompt).on_show(view, rng)
 
 
 def prepare(palace: Any, prompt: Any) -> PromptView:
@@ -107,27 +102,7 @@ def prepare(palace: Any, prompt: Any) -> PromptView:
     room = palace.room(prompt.room_id)
     view = PromptView(prompt, room.name, card.object, card.story)
     try:
-        if prompt.kind == "choice":
-            view.lines = [f"{graders.option_letter(i)}) {o}" for i, o in enumerate(prompt.options)]
-        elif prompt.kind == "order":
-            order = shuffled_order(prompt.id, len(prompt.items))
-            view.lines = [f"{k + 1}. {prompt.items[i]}" for k, i in enumerate(order)]
-            view.grade_context["shown_order"] = order
-        elif prompt.kind == "cloze":
-            from palace.live_code import live_source
-
-            source = live_source(prompt.code)
-            view.lines = source.replace(prompt.fragment, CLOZE_BLANK, 1).splitlines()
-        elif prompt.kind == "predict":
-            from palace.live_code import compute_prediction
-
-            view.grade_context["expected_value"] = compute_prediction(prompt)
-        elif prompt.kind == "peg":
-            from palace.major import load_major, word_to_number
-
-            major = load_major()
-            view.grade_context["palace_word"] = major.peg(prompt.number)
-            view.grade_context["word_to_number"] = word_to_number
+        kinds.of(prompt).prepare(prompt, view)
     except Exception as exc:  # broken project code must not end the session: skip the prompt
         view.problem = f"{prompt.id}: cannot be asked ({type(exc).__name__}: {exc})"
     return view

@@ -250,22 +250,9 @@ ANKI_DECK_ID = 2_059_400_110
 
 
 def _anki_answer(prompt: Any, view: Any) -> str:
-    from palace.review import graders
+    from palace.review import kinds
 
-    if prompt.kind == "recall":
-        return prompt.answers[0] if prompt.answers else ""
-    if prompt.kind == "choice":
-        return graders.grade_choice(list(prompt.options), prompt.answer, "").expected
-    if prompt.kind == "order":
-        return " → ".join(prompt.items)
-    if prompt.kind == "cloze":
-        return prompt.fragment
-    if prompt.kind == "predict":
-        return graders.format_value(view.grade_context["expected_value"])
-    if prompt.kind == "peg":
-        word = view.grade_context.get("palace_word", "")
-        return prompt.number if prompt.direction == "to_number" else word
-    return ""
+    return kinds.of(prompt).anki_answer(prompt, view)
 
 
 def _anki_paragraphs(text: str) -> str:

@@ -12,18 +12,10 @@ from textual.markup import escape
 from textual.screen import Screen
 from textual.widgets import Button, Footer, Header, Input, Markdown, Static, Switch
 
+from palace.review import kinds
 from palace.screens.room import RoomScreen
 from palace.widgets.code_view import CodeView
 from palace.widgets.demo_panel import DemoPanel
-
-PROMPT_KIND_NAMES = {
-    "recall": "recall",
-    "choice": "multiple choice",
-    "order": "put in order",
-    "cloze": "fill the gap in the code",
-    "predict": "predict what the code computes",
-    "peg": "major-system peg",
-}
 
 
 class CardScreen(Screen):
@@ -100,7 +92,7 @@ class CardScreen(Screen):
                              f" [dim](palace review {escape(card.id)})[/dim]",
                              classes="section-title", id="section-prompts")
                 for prompt in card.prompts:
-                    kind = PROMPT_KIND_NAMES.get(prompt.kind, prompt.kind)
+                    kind = kinds.of(prompt).label
                     yield Static(f"• {escape(prompt.question)} [dim]({kind})[/dim]", classes="prompt")
                 yield Button("Quiz me on this card (r)", id="quiz")
         yield Footer()
@@ -205,7 +197,7 @@ def code_focus(card: Any, ref: str) -> list[str]:
     """What the card says about one code ref: its clozes' hidden code and the `names` it cites."""
     import re
 
-    focus = [p.fragment for p in card.prompts if p.kind == "cloze" and p.code == ref and p.fragment]
+    focus = [piece for p in card.prompts for piece in kinds.of(p).code_focus(p, ref)]
     for name in ("story", "meaning", "why", "formula", "paper_check"):
         for quoted in re.findall(r"`([^`\n]+)`", getattr(card, name) or ""):
             quoted = quoted.strip()

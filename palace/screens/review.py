@@ -27,10 +27,10 @@ from textual.widgets import Footer, Header, Input, Static
 
 from palace.errors import OneLineCrash, PalaceError
 from palace.review import flip as flip_setting
+from palace.review import kinds
 from palace.review.graders import AskAgain, Grade
 from palace.review.scheduler import RATING_NAMES
 from palace.review.session import (
-    CLOZE_BLANK,
     PromptView,
     ReviewSession,
     prepare,
@@ -41,14 +41,6 @@ from palace.review.store import DatabaseBusy
 RETRY_S = 2.0  # a rating refused as busy is tried again this often
 MAX_ANSWER = 500  # characters an answer may have
 
-PLACEHOLDERS = {
-    "recall": "type your answer, Enter to check",
-    "choice": "the letter (a, b, …) or the option's text",
-    "order": "the numbers in the right order, e.g. 3 1 2 (or the names)",
-    "cloze": "the hidden piece of code",
-    "predict": "the value or shape, e.g. 0.5 or (6, 3)",
-    "peg": "a peg word, or the number",
-}
 VERDICT_STYLE = {"right": ("✓ right", "bold green"), "close": ("≈ close", "bold yellow"),
                  "wrong": ("✗ wrong", "bold red")}
 
@@ -182,7 +174,7 @@ class ReviewScreen(Screen):
         answer.value = ""
         answer.disabled = False  # typing ahead is kept; Enter is graded once it is ready
         answer.display = True
-        answer.placeholder = PLACEHOLDERS.get(prompt.kind, PLACEHOLDERS["recall"])
+        answer.placeholder = kinds.of(prompt).placeholder
         answer.focus()
         self.query_one("#result", Static).update("")
         self.query_one("#rating", Static).display = False
@@ -248,10 +240,11 @@ class ReviewScreen(Screen):
         self.view = view
         shuffle_options(view)  # a choice's options in a fresh order every time it is shown
         code = "\n".join(view.lines)
-        if view.prompt.kind == "cloze":
+        kind = kinds.of(view.prompt)
+        if kind.shows_code:
             self.query_one("#lines", Static).update(Syntax(code, "python", theme="ansi_dark",
                                                            background_color="default"))
-            blank = next((i for i, line in enumerate(view.lines) if CLOZE_BLANK in line), 0)
+            blank = kind.focus_line(view)
             box = self.query_one("#lines-box", VerticalScroll)  # the blank and the code around
             self.call_after_refresh(box.scroll_to, y=max(0, blank - 4), animate=False)
         else:
@@ -313,14 +306,14 @@ class ReviewScreen(Screen):
 
     def _fold_lines(self) -> None:
         """Room for the verdict and the story: options and items go (the verdict names the
-        answer); a cloze keeps only the blank's line and one line either side."""
+        answer); code (a cloze) keeps only the focus line (its blank) and one either side."""
         for selector in ("#question", "#result"):  # the blank rows go first
             self.query_one(selector).styles.margin = (0, 0, 0, 0)
         box = self.query_one("#lines-box", VerticalScroll)
-        if self.view is None or self.view.prompt.kind != "cloze":
+        if self.view is None or not kinds.of(self.view.prompt).shows_code:
             box.display = False
             return
-        blank = next((i for i, line in enumerate(self.view.lines) if CLOZE_BLANK in line), 0)
+        blank = kinds.of(self.view.prompt).focus_line(self.view)
         box.styles.max_height = 3
         self.call_after_refresh(box.scroll_to, y=max(0, blank - 1), animate=False)
 

@@ -109,6 +109,7 @@ class Card:
     code: tuple[str, ...] = ()
     demo: str = ""
     pegs: tuple[str, ...] = ()
+    actions: tuple[str, ...] = ()  # screens the card opens with a key: "watch" (the shipped agent)
     prompts: tuple[Prompt, ...] = ()
     source_file: str = ""
     line: int = 0
@@ -234,6 +235,12 @@ def preset_values() -> dict[str, dict[str, Any]]:
     for name in config.PRESETS:
         preset = config.get_preset(name)
         values[name] = {f.name: getattr(preset, f.name) for f in dataclasses.fields(preset)}
+    # {pong_run.NAME}: the shipped Pong run's figures, computed from its files (palace.shipped).
+    from palace.shipped import shipped_summary
+
+    summary = shipped_summary()
+    if summary is not None:
+        values["pong_run"] = summary.values()
     return values
 
 
@@ -395,7 +402,10 @@ ROOM_FIELDS = {"id": (str, True), "name": (str, True), "number": (int, True),
 CARD_FIELDS = {"id": (str, True), "object": (str, True), "concept": (str, True),
                "story": (str, True), "meaning": (str, True), "why": (str, True),
                "formula": (str, False), "paper_check": (str, False), "code": (list, False),
-               "demo": (str, False), "pegs": (list, False), "prompts": (list, False)}
+               "demo": (str, False), "pegs": (list, False), "actions": (list, False),
+               "prompts": (list, False)}
+# What a card's `actions` may name: "watch" puts "w Watch it play" (the shipped agent) on it.
+CARD_ACTIONS = ("watch",)
 PROMPT_COMMON = {"id": (str, True), "kind": (str, True), "question": (str, True),
                  "explain": (str, False), "traps": (list, False), "tolerance": (float, False),
                  "accept": (list, False)}
@@ -482,6 +492,10 @@ def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | Non
             continue
         _check_refs(raw, ("code", "demo"), where, lambda k, ci=ci: lines.card(ci, k), shown,
                     issues)
+        for action in raw.get("actions", ()):
+            if action not in CARD_ACTIONS:
+                issues.append(Issue(shown, lines.card(ci, "actions"), f"{where}: unknown action "
+                                    f"{action!r} (actions: {', '.join(CARD_ACTIONS)})", True))
         prompts = []
         for pi, praw in enumerate(raw.get("prompts", [])):
             at = functools.partial(lines.prompt, ci, pi)
@@ -511,6 +525,7 @@ def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | Non
                   if k in CARD_FIELDS and k != "prompts"}
         fields["code"] = tuple(raw.get("code", ()))
         fields["pegs"] = tuple(raw.get("pegs", ()))
+        fields["actions"] = tuple(a for a in raw.get("actions", ()) if a in CARD_ACTIONS)
         cards.append(Card(room_id=room_id, prompts=tuple(prompts), source_file=shown,
                           line=lines.card(ci, "id"), **fields))
     return Room(id=room_id, name=_fill(data["name"], fill), number=data["number"],

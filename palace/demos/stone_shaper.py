@@ -274,3 +274,51 @@ def episode_summary(episodes: Annotated[int, Range(1, 12)] = 6,
             "batch of 16): they are left out of its mean, not counted as 0. ε shrinks once per "
             "episode (decay 0.9 here, so the change is visible in a few episodes).")
     return [table, reward_series, loss_series, Text(note)]
+
+
+@demo("The shipped agent's own training run")
+def shipped_run(window: Annotated[int, Range(1, 100)] = 20) -> list[Block]:
+    """The run that trained the Pong agent shipped with the palace, drawn from its own files."""
+    from palace import shipped
+    from palace.runlog import moving_average, read_eval, read_metrics
+
+    if shipped.shipped_summary() is None:
+        raise DemoParamError(f"no shipped run in this install ({shipped.RUN_DIR} is missing)")
+    metrics = read_metrics(shipped.RUN_DIR / "metrics.csv")
+    evals = read_eval(shipped.RUN_DIR / "eval.csv")
+    summary = shipped.summarise(shipped.RUN_DIR, window)
+    steps = [float(s) for s in metrics["step"]]
+    smooth = moving_average(metrics["total_reward"], window)
+    pad = [math.nan] * (len(steps) - len(smooth))  # the first episodes have no full window
+    keep = _thin(len(steps))
+    reward = Series([steps[i] for i in keep],
+                    {"return per game": [float(metrics["total_reward"][i]) for i in keep],
+                     f"moving average ({window} games)": [(pad + list(smooth))[i] for i in keep]},
+                    title="training return (ε-greedy, one line per game)", x_label="agent step",
+                    y_label="score difference")
+    eval_x = [float(s) for s in evals["step"]]
+    evaluation = Series(eval_x, {"evaluation mean": [float(v) for v in evals["mean_return"]],
+                                 f"Nature DQN {shipped.NATURE_SCORE}": [shipped.NATURE_SCORE] * len(eval_x),
+                                 f"human {shipped.HUMAN_SCORE}": [shipped.HUMAN_SCORE] * len(eval_x)},
+                        title=f"evaluation: {summary.eval_games} games at ε = {summary.eval_epsilon:g}",
+                        x_label="agent step", y_label="mean score difference")
+    losses = metrics["mean_loss"]
+    loss = Series([steps[i] for i in keep], {"mean Huber loss": [float(losses[i]) for i in keep]},
+                  title="mean loss per game", x_label="agent step", y_label="loss")
+    epsilon = Series([steps[i] for i in keep], {"ε": [float(metrics["epsilon"][i]) for i in keep]},
+                     title="ε at the end of each game", x_label="agent step", y_label="ε")
+    rows = [[f"{int(s):,}", f"{m:+.1f} ± {d:.1f}", f"{int(w)}/{int(w + lo)}"]
+            for s, m, d, w, lo in zip(evals["step"], evals["mean_return"], evals["std_return"],
+                                      evals["wins"], evals["losses"], strict=True)]
+    table = Table(["step", "evaluation mean", "games won"], rows,
+                  title="every evaluation of the run (eval.csv)")
+    def passes(level: str, step: int | None) -> str:
+        return f"never passes {level}" if step is None else f"passes {level} at step {step:,}"
+
+    note = (f"{summary.steps:,} agent steps in {summary.hours:.1f} h on a 2-core CPU. The "
+            f"{window}-game moving average of the training return "
+            f"{passes('0', summary.steps_to_zero)} and {passes('+18', summary.steps_to_18)}. "
+            f"Best evaluation: {summary.eval_mean:+.1f} ± {summary.eval_std:.1f} at "
+            f"step {summary.eval_step:,} (the Nature paper's DQN: {shipped.NATURE_SCORE}; a random "
+            f"policy: {shipped.RANDOM_SCORE}). Watch it play: w on this card, or `palace watch`.")
+    return [evaluation, reward, table, loss, epsilon, Text(note)]

@@ -29,6 +29,8 @@ class CardScreen(Screen):
         Binding("b", "walk(-1)", "Previous", tooltip="Previous object"),
         Binding("d", "run_demo", "Run experiment", tooltip="Run the experiment with the values typed"),
         Binding("r", "quiz", "Quiz me", tooltip="Quiz me on this card's prompts"),
+        Binding("w", "watch", "Watch", tooltip="Watch the shipped agent play Pong"),
+        Binding("t", "workshop", "Workshop", tooltip="Write or repair this card's functions (the Workshop)"),
         Binding("escape", "back", "Back", tooltip="Back to the room (from a value box: leave the box)"),
         Binding("question_mark", "app.help", "Help", key_display="?"),
         # Jumps along the card; they are listed under the title and on the help screen.
@@ -54,13 +56,39 @@ class CardScreen(Screen):
     def card(self) -> Any:
         return self.app.palace.card(self.card_id)
 
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        """Keys of a card's own actions show (and work) only on the cards that have them."""
+        if action == "watch":
+            return "watch" in self.card.actions
+        if action == "workshop":
+            return bool(self.exercise_ids)
+        return True
+
+    def action_watch(self) -> None:
+        self.app.open_watch()
+
+    @property
+    def exercise_ids(self) -> list[str]:
+        """This card's Workshop exercises (TOML only, no torch; none for a broken folder)."""
+        if not hasattr(self, "_exercise_ids"):
+            from palace.workshop.progress import exercises_of
+
+            self._exercise_ids = [e.id for e in exercises_of(self.app.palace) if e.card == self.card_id]
+        return self._exercise_ids
+
+    def action_workshop(self) -> None:
+        from palace.screens.workshop import WorkshopScreen
+
+        self.app.push_screen(WorkshopScreen(card_id=self.card_id))
+
     def compose(self) -> ComposeResult:
         card = self.card
         room, index = self.app.find_card(self.card_id)
         yield Header()
         with VerticalScroll(id="card"):
             jumps = ["s story", "m meaning"] + (["c code"] if card.code else []) + (
-                ["e experiment"] if card.demo else []) + (["p prompts"] if card.prompts else [])
+                ["e experiment"] if card.demo else []) + (["p prompts"] if card.prompts else []) + (
+                ["t workshop"] if self.exercise_ids else [])
             yield Static(
                 f"[b]{escape(card.object)}[/b] — {escape(card.concept)}\n"
                 f"[dim]Room {room.number} · {escape(room.name)} · object {index + 1} of {len(room.cards)}"

@@ -6,7 +6,8 @@
 `--ship` writes the run's `best` as `palace/agents/pong.pt` (weights only, half precision, via
 `palace export-agent`), copies `config.json`, `metrics.csv`, `eval.csv` and `metrics.png` to
 `palace/agents/pong-run/`, and adds the Stone Shaper's card about it
-(`bench/ship/shipped-agent-card.toml`) when the room does not have it yet. Every figure the
+(`bench/ship/shipped-agent-card.toml`) when the room does not have it yet, and the tests of the
+shipped agent (`bench/ship/test_shipped_agent.py` → `tests/`). Every figure the
 palace shows about the run is then computed from those files (palace/shipped.py).
 """
 
@@ -24,6 +25,7 @@ RUN_FILES = ("config.json", "metrics.csv", "eval.csv", "metrics.png")
 CARD = ROOT / "bench" / "ship" / "shipped-agent-card.toml"
 ROOM = ROOT / "content" / "rooms" / "stone-shaper.toml"
 CARD_ID = 'id = "stone-shaper.living-statue"'
+TESTS = ROOT / "bench" / "ship" / "test_shipped_agent.py"
 
 
 def figures(run: Path) -> None:
@@ -71,6 +73,8 @@ def ship(run: Path, checkpoint: str) -> None:
         ROOM.write_text(room.rstrip("\n") + "\n" + CARD.read_text(encoding="utf-8"),
                         encoding="utf-8")
         print(f"added the card stone-shaper.living-statue to {ROOM.relative_to(ROOT)}")
+    shutil.copyfile(TESTS, ROOT / "tests" / TESTS.name)
+    print(f"copied the shipped agent's tests to tests/{TESTS.name}")
 
 
 def main() -> None:

@@ -332,9 +332,11 @@ _ORDER_NUMBERS = re.compile(r"^[\d\s,;|>→\-–—=.:/+)(\[\]]+$")
 
 
 def _name_score(part: str, name: str) -> float:
-    """How well a typed part names an item: similar text, or its words all in the item."""
-    words = part.split()
-    cover = sum(1 for w in words if w in name.split()) / len(words) if words else 0.0
+    """How well a typed part names an item: similar text, or its words all in the item
+    (compared by their stems: 'observe' names 'The agent observes the current state')."""
+    words = key_words(part).split() or part.split()  # 'a' is a filler word, and an item
+    name_words = set(key_words(name).split()) | set(name.split())
+    cover = sum(1 for w in words if w in name_words) / len(words) if words else 0.0
     return max(similarity(part, name), cover * 0.95)
 
 
@@ -407,10 +409,11 @@ def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | N
 
 
 def _code(text: str) -> str:
-    """Code compared without whitespace, with one kind of quote, `dim=` optional (torch takes
-    `max(1)` as `max(dim=1)`) and a leading '.' optional (the dot is in view before the blank)."""
+    """Code compared without whitespace, with one kind of quote, `dim=` and `index=` optional
+    (torch takes `max(1)` as `max(dim=1)`, `gather(1, i)` as `gather(dim=1, index=i)`) and a
+    leading '.' optional (the dot is in view before the blank)."""
     code = "".join(text.split()).replace('"', "'")
-    code = re.sub(r"(?<=[(,])dim=", "", code)
+    code = re.sub(r"(?<=[(,])(?:dim|index)=", "", code)  # gather(1, idx) is gather(dim=1, index=idx)
     return code[1:] if code.startswith(".") else code
 
 

@@ -24,11 +24,12 @@ class CardScreen(Screen):
     CSS_PATH = "card.tcss"
 
     BINDINGS = [
-        # Short descriptions fit the footer at 80 columns; the help screen shows the tooltips.
+        # Short descriptions fit the footer at 80 columns (with t Workshop on a card with
+        # exercises); the help screen shows the tooltips.
         Binding("n", "walk(1)", "Next", tooltip="Next object (into the next room at its end)"),
         Binding("b", "walk(-1)", "Previous", tooltip="Previous object"),
-        Binding("d", "run_demo", "Run experiment", tooltip="Run the experiment with the values typed"),
-        Binding("r", "quiz", "Quiz me", tooltip="Quiz me on this card's prompts"),
+        Binding("d", "run_demo", "Run", tooltip="Run the experiment with the values typed"),
+        Binding("r", "quiz", "Quiz", tooltip="Quiz me on this card's prompts"),
         Binding("w", "watch", "Watch", tooltip="Watch the shipped agent play Pong"),
         Binding("t", "workshop", "Workshop", tooltip="Write or repair this card's functions (the Workshop)"),
         Binding("escape", "back", "Back", tooltip="Back to the room (from a value box: leave the box)"),

@@ -28,13 +28,13 @@ def main(argv: list[str] | None = None) -> int:
 
     import torch
 
-    from palace.demos import ROOM_MODULES
+    from palace.demos import room_modules
     from palace.demos.base import room_demos
 
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; "
           f"{args.repeats} warm runs per demo, median; bar {BAR_S:.1f} s")
     slow = total = 0
-    for room_id, module in ROOM_MODULES.items():
+    for room_id, module in room_modules().items():
         if args.room and room_id != args.room:
             continue
         try:

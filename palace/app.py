@@ -32,7 +32,8 @@ PLAY_SCREEN = "palace.screens.play:PlayScreen"
 
 
 class PalaceApp(OneLineCrash, App):
-    """Five rooms on a route; each room's objects are cards over the live DQN code."""
+    """The rooms of content/palace.toml on a route; each room's objects are cards over the
+    live DQN code."""
 
     TITLE = "DQN Palace"
     SUB_TITLE = "Deep Q-Networks as a memory palace"

@@ -15,7 +15,7 @@ from palace.errors import PalaceError
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, object]]:
     parser = argparse.ArgumentParser(
         prog="palace",
-        description="DQN Palace: learn Deep Q-Networks as a memory palace of five rooms, "
+        description="DQN Palace: learn Deep Q-Networks as a memory palace, a route of rooms "
         "over a real PyTorch DQN that plays Atari Pong. With no command, opens the palace.",
     )
     parser.add_argument("--version", action="version", version=f"palace {__version__}")

@@ -128,6 +128,12 @@ class Room:
     intro: str
     cards: tuple[Card, ...] = ()
     source_file: str = ""
+    demos: str = ""  # the module of its @demo experiments (`palace demo NUMBER` runs them)
+
+
+def default_demos_module(room_id: str) -> str:
+    """Where a room's demos live unless its file says `demos = "module"`."""
+    return f"palace.demos.{room_id.replace('-', '_')}"
 
 
 @dataclass(frozen=True)
@@ -398,7 +404,8 @@ def read_toml(path: Path, issues: list[Issue]) -> tuple[dict[str, Any] | None, T
 
 # (field, type, required) per table; `list` means a list of strings.
 ROOM_FIELDS = {"id": (str, True), "name": (str, True), "number": (int, True),
-               "topic": (str, True), "intro": (str, True), "cards": (list, True)}
+               "topic": (str, True), "intro": (str, True), "cards": (list, True),
+               "demos": (str, False)}
 CARD_FIELDS = {"id": (str, True), "object": (str, True), "concept": (str, True),
                "story": (str, True), "meaning": (str, True), "why": (str, True),
                "formula": (str, False), "paper_check": (str, False), "code": (list, False),
@@ -485,6 +492,12 @@ def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | Non
     if not _typed(data, ROOM_FIELDS, "room", lines.top, shown, issues):
         return None
     room_id = data["id"]
+    demos = data.get("demos", default_demos_module(room_id))
+    if "demos" in data and ref_problem(f"{demos}:room", "demos module") is not None:
+        issues.append(Issue(shown, lines.top("demos"), f"room {room_id}: demos {demos!r} must be "
+                            "a module inside the project's packages "
+                            f"({', '.join(p + '.' for p in CODE_PACKAGES)})", True))
+        return None
     cards = []
     for ci, raw in enumerate(data["cards"]):
         where = f"card {raw.get('id', f'#{ci + 1}')!s}"
@@ -530,7 +543,7 @@ def parse_room(path: Path, issues: list[Issue], fill: bool = True) -> Room | Non
                           line=lines.card(ci, "id"), **fields))
     return Room(id=room_id, name=_fill(data["name"], fill), number=data["number"],
                 topic=_fill(data["topic"], fill), intro=_fill(data["intro"], fill),
-                cards=tuple(cards), source_file=shown)
+                cards=tuple(cards), source_file=shown, demos=demos)
 
 
 def parse_palace(root: Path, issues: list[Issue], fill: bool = True) -> Palace | None:

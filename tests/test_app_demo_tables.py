@@ -9,11 +9,11 @@ import pytest
 from textual.app import App, ComposeResult
 from textual.containers import VerticalScroll
 
-from palace.demos import ROOM_MODULES
+from palace.demos import room_modules
 from palace.demos.base import room_demos
 from palace.widgets.demo_panel import ResultTable, result_widgets
 
-DEMOS = [demo for room_id in ROOM_MODULES for demo in room_demos(room_id)]
+DEMOS = [demo for room_id in room_modules() for demo in room_demos(room_id)]
 
 
 class ResultsApp(App):

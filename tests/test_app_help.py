@@ -80,7 +80,7 @@ async def test_command_palette_offers_rooms_review_play_stats(app):
 async def test_every_screen_fits_and_redraws_on_resize(app, size):
     async with app.run_test(size=size) as pilot:
         await settle(app, pilot)
-        for box in app.screen.query(RoomBox):  # all five rooms fully on screen
+        for box in app.screen.query(RoomBox):  # every room fully on screen
             region = box.region
             assert region.right <= size[0] and region.bottom <= size[1] - 1  # above the footer
         await pilot.press("1")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from test_app_support import settle, tiny_palace
+from test_app_support import ROOMS, settle, tiny_palace
 from textual.widgets import OptionList
 
 from palace.app import PalaceApp
@@ -35,7 +35,7 @@ async def test_map_shows_the_five_rooms_in_route_order_with_their_progress(app):
         assert app.screen.focused is first
 
 
-@pytest.mark.parametrize("number", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("number", range(1, len(ROOMS) + 1))
 async def test_number_keys_open_each_room_and_escape_returns(app, number):
     async with app.run_test(size=(80, 24)) as pilot:
         await pilot.press(str(number))

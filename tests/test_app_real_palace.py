@@ -6,6 +6,7 @@ and draws a result.
 
 from __future__ import annotations
 
+import pytest
 from textual.widgets import OptionList
 
 from palace.app import PalaceApp
@@ -13,6 +14,8 @@ from palace.screens.card import CardScreen
 from palace.screens.room import RoomScreen
 from palace.widgets.code_view import CodeView
 from palace.widgets.demo_panel import DemoPanel
+
+pytestmark = pytest.mark.slow  # the real content over the real dqn code: torch, envs, demos
 
 
 async def _settle(app: PalaceApp, pilot) -> None:
@@ -24,7 +27,8 @@ async def _settle(app: PalaceApp, pilot) -> None:
 async def test_every_room_of_the_real_palace_opens_from_the_map():
     app = PalaceApp()
     async with app.run_test(size=(80, 24)) as pilot:
-        assert [room.number for room in app.rooms] == [1, 2, 3, 4, 5]
+        assert [room.number for room in app.rooms] == list(range(1, len(app.rooms) + 1))
+        assert len(app.rooms) >= 5
         for room in app.rooms:
             await pilot.press(str(room.number))
             assert isinstance(app.screen, RoomScreen) and app.screen.room_id == room.id

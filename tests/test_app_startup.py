@@ -6,12 +6,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 TESTS = Path(__file__).parent
+pytestmark = pytest.mark.slow  # every test here starts a Python process
 
 SCRIPT = """
 import asyncio, sys, tempfile, pathlib
 sys.path.insert(0, {tests!r})
-from test_app_support import tiny_palace
+from test_app_support import ROOMS, tiny_palace
 from palace.app import PalaceApp
 from palace.screens.map import MapScreen, RoomBox
 
@@ -21,7 +24,7 @@ async def main():
         await app.workers.wait_for_complete()  # the review-progress worker too
         await pilot.pause()
         assert isinstance(app.screen, MapScreen), app.screen
-        assert len(app.screen.query(RoomBox)) == 5
+        assert len(app.screen.query(RoomBox)) == len(ROOMS)
         await pilot.press("1")  # a room is light too
         await pilot.pause()
 heavy = [m for m in ("torch", "gymnasium", "ale_py", "textual_plotext") if m in sys.modules]

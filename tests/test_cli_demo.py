@@ -8,8 +8,8 @@ from typing import Annotated
 import numpy as np
 import pytest
 
+from palace import demos as demos_pkg
 from palace.cli import main
-from palace.demos import ROOM_MODULES
 from palace.demos.base import Choice, Range, demo
 from palace.demos.blocks import Image, Series, Table, Text
 from palace.render import IMAGE_ROWS, render_to_text
@@ -35,9 +35,11 @@ def all_blocks(n: Annotated[int, Range(1, 5)] = 2,
 
 @pytest.fixture
 def fixture_room(monkeypatch):
-    """A sixth room whose module is this test file."""
-    monkeypatch.setitem(ROOM_MODULES, "fixture-room", __name__)
-    return str(list(ROOM_MODULES).index("fixture-room") + 1)
+    """A room more, whose demos module is this test file."""
+    real = demos_pkg.room_modules
+    monkeypatch.setattr(demos_pkg, "room_modules",
+                        lambda palace=None: {**real(palace), "fixture-room": __name__})
+    return str(list(demos_pkg.room_modules()).index("fixture-room") + 1)
 
 
 def test_render_every_block_in_80_columns() -> None:
@@ -97,7 +99,7 @@ def test_unknown_room(capsys) -> None:
 def test_list_shows_rooms_demos_and_bounds(fixture_room, capsys) -> None:
     assert main(["demo", "--list", "--width", "120"]) == 0
     out = capsys.readouterr().out
-    for number, room_id in enumerate(ROOM_MODULES, 1):
+    for number, room_id in enumerate(demos_pkg.room_modules(), 1):
         assert f"{number} {room_id}" in out
     assert "all_blocks  Every kind of block" in out
     assert "n: int in [1, 5] (default 2)" in out and "shade: dark | light (default 'dark')" in out

@@ -23,7 +23,8 @@ dropped unless FORCE_COLOR=1 is set."""
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = EPILOG
-    parser.add_argument("room", nargs="?", metavar="ROOM", help="room id or number (1-5)")
+    parser.add_argument("room", nargs="?", metavar="ROOM",
+                        help="room id or number on the route (content/palace.toml)")
     parser.add_argument("name", nargs="?", metavar="NAME", help="one demo of the room (default: all)")
     parser.add_argument("assignments", nargs="*", metavar="KEY=VALUE", help="demo parameters")
     parser.add_argument("-p", "--param", action="append", default=[], metavar="KEY=VALUE",
@@ -35,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def rooms() -> list[tuple[int, str, str]]:
     """(number, id, name) of each room in route order; names from the content when it loads."""
-    from palace.demos import ROOM_MODULES
+    from palace.demos import room_modules
 
     names: dict[str, str] = {}
     try:
@@ -44,7 +45,8 @@ def rooms() -> list[tuple[int, str, str]]:
         names = {room.id: room.name for room in load_palace().rooms}
     except PalaceError:
         pass  # broken content must not stop the demos; `palace check` reports it
-    return [(n, room_id, names.get(room_id, room_id)) for n, room_id in enumerate(ROOM_MODULES, 1)]
+    return [(n, room_id, names.get(room_id, room_id))
+            for n, room_id in enumerate(room_modules(), 1)]
 
 
 def find_room(text: str) -> tuple[int, str, str]:
@@ -58,13 +60,13 @@ def find_room(text: str) -> tuple[int, str, str]:
 
 
 def room_demos(room_id: str) -> list[Any]:
-    from palace.demos import ROOM_MODULES
+    from palace.demos import room_modules
     from palace.demos.base import room_demos as registered
 
     try:
         return registered(room_id)
     except ModuleNotFoundError as exc:
-        if exc.name != ROOM_MODULES[room_id]:
+        if exc.name != room_modules()[room_id]:
             raise
         return []
 

@@ -181,8 +181,8 @@ def get_demo(ref: str) -> Demo:
 
 def room_demos(room_id: str) -> list[Demo]:
     """All demos of one room, in the order their module defines them."""
-    from palace.demos import ROOM_MODULES
+    from palace.demos import room_modules
 
-    module_name = ROOM_MODULES[room_id]
+    module_name = room_modules()[room_id]
     importlib.import_module(module_name)
     return [d for d in _REGISTRY.values() if d.ref.startswith(module_name + ":")]

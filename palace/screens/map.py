@@ -1,4 +1,4 @@
-"""The palace map: five rooms on a winding route, what `palace` opens."""
+"""The palace map: the rooms of content/palace.toml on a winding route, what `palace` opens."""
 
 from __future__ import annotations
 
@@ -13,17 +13,40 @@ from textual.markup import escape
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Static
 
-# Where each route position sits on the 5×3 grid, and which room an arrow key walks to.
-# The route runs 1 → 2 → 3 along the top, turns down, and comes back 4 → 5 along the bottom.
-_NEIGHBOURS: dict[str, dict[int, int]] = {
-    "right": {1: 2, 2: 3, 5: 4},
-    "left": {2: 1, 3: 2, 4: 5},
-    "down": {1: 5, 2: 5, 3: 4},
-    "up": {4: 3, 5: 2},
-}
+COLUMNS = 3  # rooms per row of the map; the route winds through the rows like a snake
+
+
+def route_cells(count: int) -> dict[int, tuple[int, int]]:
+    """Route number → (row, column) of its box. The route runs left to right along the first
+    row, turns down, comes back right to left, turns down again…: for five rooms 1 → 2 → 3
+    along the top and 4 → 5 back along the bottom."""
+    cells = {}
+    for index in range(count):
+        row, column = divmod(index, COLUMNS)
+        cells[index + 1] = (row, COLUMNS - 1 - column if row % 2 else column)
+    return cells
+
+
+def neighbours(cells: dict[int, tuple[int, int]]) -> dict[str, dict[int, int]]:
+    """Which room each arrow key walks to: the next box that way in the same row, or in the
+    row above or below the box nearest the same column (the left one on a tie)."""
+    at = {cell: number for number, cell in cells.items()}
+    walk: dict[str, dict[int, int]] = {"left": {}, "right": {}, "up": {}, "down": {}}
+    for number, (row, column) in cells.items():
+        for direction, step in (("left", -1), ("right", 1)):
+            beside = sorted((abs(c - column), n) for (r, c), n in at.items()
+                            if r == row and (c - column) * step > 0)
+            if beside:
+                walk[direction][number] = beside[0][1]
+        for direction, step in (("up", -1), ("down", 1)):
+            near = sorted((abs(c - column), c, n) for (r, c), n in at.items() if r == row + step)
+            if near:
+                walk[direction][number] = near[0][2]
+    return walk
+
 
 GUIDE = (
-    "Walk the route 1 → 5: it follows one Atari frame through a DQN. "
+    "Walk the route 1 → {last}: it follows one Atari frame through a DQN. "
     "Each object in a room is a card over the live code."
 )
 
@@ -92,16 +115,13 @@ class RoomBox(Vertical, can_focus=True):
 
 
 class MapScreen(Screen):
-    """The five rooms in route order."""
+    """The rooms in route order (as many as content/palace.toml lists; keys 1–9 open them)."""
 
     # Its styles, screens/map.tcss, are loaded by PalaceApp (the map is the base screen).
 
     BINDINGS = [
-        Binding("1", "open_number(1)", "Room 1", show=False, tooltip="Open room 1"),
-        Binding("2", "open_number(2)", "Room 2", show=False, tooltip="Open room 2"),
-        Binding("3", "open_number(3)", "Room 3", show=False, tooltip="Open room 3"),
-        Binding("4", "open_number(4)", "Room 4", show=False, tooltip="Open room 4"),
-        Binding("5", "open_number(5)", "Room 5", show=False, tooltip="Open room 5"),
+        *(Binding(str(n), f"open_number({n})", f"Room {n}", show=False,
+                  tooltip=f"Open room {n}") for n in range(1, 10)),
         Binding("enter", "open_focused", "Open", tooltip="Open the highlighted room"),
         Binding("left", "walk('left')", "Walk left", show=False),
         Binding("right", "walk('right')", "Walk right", show=False),
@@ -118,29 +138,50 @@ class MapScreen(Screen):
 
     def compose(self) -> ComposeResult:
         rooms = {room.number: room for room in self.app.rooms}
+        count = max(rooms, default=0)
         yield Header()
         with Container(id="map"):
             title = getattr(self.app.palace, "title", "DQN Palace")
-            yield Static(f"[b]{escape(title)}[/b] — press 1–5, or walk with the arrows "
+            keys = "1" if count <= 1 else f"1–{min(count, 9)}"
+            yield Static(f"[b]{escape(title)}[/b] — press {keys}, or walk with the arrows "
                          "and Enter", id="map-title")
-            with Container(id="route"):
-                # Row 1: rooms 1 → 2 → 3
-                yield self._box(rooms, 1)
-                yield Static("─▶", classes="arrow")
-                yield self._box(rooms, 2)
-                yield Static("─▶", classes="arrow")
-                yield self._box(rooms, 3)
-                # Row 2: the turn down from 3 to 4
-                for _ in range(4):
-                    yield Static("", classes="gap")
-                yield Static("▼", classes="turn")
-                # Row 3: the guide, then rooms 5 ◀ 4
-                yield Static(GUIDE, id="guide")
-                yield Static("", classes="gap")
-                yield self._box(rooms, 5)
-                yield Static("◀─", classes="arrow")
-                yield self._box(rooms, 4)
+            route = Container(id="route")
+            rows = max(1, -(-count // COLUMNS))
+            if rows != 2:  # map.tcss lays out two rows of rooms with one turn between them
+                route.styles.grid_size_rows = 2 * rows - 1
+                route.styles.grid_rows = " ".join(["1fr"] + ["1 1fr"] * (rows - 1))
+                route.styles.min_height = 8 * rows + rows - 1
+                route.styles.max_height = 12 * rows + rows - 1
+            with route:
+                yield from self._cells(rooms, count, rows)
         yield Footer()
+
+    def _cells(self, rooms: dict[int, Any], count: int, rows: int) -> ComposeResult:
+        """The route grid row by row: boxes with arrows between them along each row (─▶ on
+        the way out, ◀─ on the way back), a row with the turn (▼) between rows, and the guide
+        in the first free box of the last row."""
+        at = {cell: number for number, cell in route_cells(count).items()}
+        guide_placed = False
+        for row in range(rows):
+            if row:
+                turn = 0 if row % 2 == 0 else 2 * (COLUMNS - 1)  # below the row's last box
+                for grid_column in range(2 * COLUMNS - 1):
+                    yield (Static("▼", classes="turn") if grid_column == turn
+                           else Static("", classes="gap"))
+            for column in range(COLUMNS):
+                number = at.get((row, column))
+                if number is not None:
+                    yield self._box(rooms, number)
+                elif row == rows - 1 and not guide_placed:
+                    guide_placed = True
+                    yield Static(GUIDE.format(last=count), id="guide")
+                else:
+                    yield Static("", classes="gap")
+                if column < COLUMNS - 1:
+                    pair = (number, at.get((row, column + 1)))
+                    arrow = "◀─" if row % 2 else "─▶"
+                    yield (Static(arrow, classes="arrow") if None not in pair
+                           else Static("", classes="gap"))
 
     def _box(self, rooms: dict[int, Any], number: int) -> Static | RoomBox:
         if number in rooms:
@@ -185,6 +226,15 @@ class MapScreen(Screen):
                 return box
         return None
 
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        """A number key works (and `?` lists it) only for a room on the route."""
+        if action.startswith("open_number"):
+            if not parameters and "(" in action:  # the help screen asks with "open_number(6)"
+                parameters = (action[action.index("(") + 1:-1],)
+            numbers = {str(room.number) for room in self.app.rooms}
+            return bool(parameters) and str(parameters[0]) in numbers
+        return True
+
     def action_open_number(self, number: int) -> None:
         box = self._box_for(number)
         if box is not None:
@@ -196,7 +246,7 @@ class MapScreen(Screen):
 
     def action_walk(self, direction: str) -> None:
         current = self.focused.room.number if isinstance(self.focused, RoomBox) else 1
-        target = _NEIGHBOURS[direction].get(current)
+        target = neighbours(route_cells(len(self.app.rooms)))[direction].get(current)
         box = self._box_for(target) if target else None
         if box is not None:
             box.focus()

@@ -75,7 +75,7 @@ class RoomScreen(Screen):
 
     def on_option_list_option_highlighted(self, event: OptionList.OptionHighlighted) -> None:
         self.query_one("#object-ids", Static).update(escape(object_ids_line(
-            self.app.palace.card(event.option.id), self.room.number)))
+            self.app.palace.card(event.option.id), self.room)))
 
     def on_option_list_option_selected(self, event: OptionList.OptionSelected) -> None:
         event.stop()
@@ -103,14 +103,12 @@ class RoomScreen(Screen):
         self.app.pop_screen()
 
 
-def object_ids_line(card: Any, room_number: int) -> str:
+def object_ids_line(card: Any, room: Any) -> str:
     """'card drawing-table.hopscotch · demo: palace demo 1 skip_frames' (the CLI's names)."""
-    from palace.demos import ROOM_MODULES
-
     line = f"card {card.id}"
     module, _, name = (card.demo or "").partition(":")
-    if module in ROOM_MODULES.values():
-        line += f" · demo: palace demo {room_number} {name}"
+    if module and module == room.demos:
+        line += f" · demo: palace demo {room.number} {name}"
     elif card.demo:
         line += f" · demo {name}"
     return line

@@ -122,10 +122,10 @@ def command_line(ref: str, params: Any, raw: dict[str, str]) -> str | None:
     Only the values that differ from their defaults are written; None for a demo that lives
     outside the rooms' modules (`palace demo` could not find it).
     """
-    from palace.demos import ROOM_MODULES
+    from palace.demos import room_modules
 
     module, _, name = ref.partition(":")
-    number = next((n for n, m in enumerate(ROOM_MODULES.values(), 1) if m == module), None)
+    number = next((n for n, m in enumerate(room_modules().values(), 1) if m == module), None)
     if number is None:
         return None
     parts = ["palace", "demo", str(number), name]

@@ -105,7 +105,7 @@ class PalaceApp(OneLineCrash, App):
         self._open_other(PLAY_SCREEN, "Pong")
 
     def open_watch(self) -> None:
-        """The agent plays Pong (random or untrained unless `palace watch CHECKPOINT`)."""
+        """The shipped agent plays Pong (the screen says so when this install has none)."""
         self._open_other(PLAY_SCREEN, "Watch", mode="watch")
 
     def _open_other(self, ref: str, label: str, **kwargs: Any) -> None:

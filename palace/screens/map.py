@@ -129,7 +129,7 @@ class MapScreen(Screen):
         Binding("down", "walk('down')", "Walk down", show=False),
         Binding("r", "review", "Review", tooltip="Review what is due, then new prompts"),
         Binding("p", "play", "Play Pong", tooltip="Play Pong yourself: w up, s down"),
-        Binding("w", "watch", "Watch", tooltip="Watch an agent play Pong, with its Q-values"),
+        Binding("w", "watch", "Watch", tooltip="Watch the trained agent play Pong, with its Q-values"),
         Binding("s", "stats", "Stats", tooltip="Due forecast, retention, mastery per room"),
         Binding("e", "workshop", "Workshop", show=False, tooltip="Write and repair the DQN's own functions"),
         Binding("question_mark", "app.help", "Help", key_display="?"),

@@ -55,17 +55,36 @@ def review_scope(palace: Any, text: str) -> str:
     return text if text in ids or spelled not in ids else spelled
 
 
+def check_settings(new_limit: int | None, retention: float | None) -> None:
+    """PalaceError for a value the scheduler's setters would refuse, before any is saved.
+
+    The ranges are those of scheduler.set_new_limit and set_desired_retention (which check
+    again); NaN and infinities fail the comparison and are refused too.
+    """
+    from palace.errors import PalaceError
+
+    if new_limit is not None and not 0 <= new_limit <= 1000:
+        raise PalaceError(f"--new-limit {new_limit}: choose between 0 and 1000 new prompts a day")
+    if retention is not None and not 0.7 <= retention <= 0.99:
+        raise PalaceError(f"--retention {retention}: choose between 0.70 and 0.99")
+
+
 def run(args: argparse.Namespace) -> int:
     from palace.content import load_palace
     from palace.review import scheduler, store
     from palace.review.session import scope_prompts
 
     palace = load_palace()
+    # Every option is checked before anything is saved: a refused command changes nothing.
     flip: bool | frozenset[str] | None = flip_kinds(getattr(args, "flip", None))
     if getattr(args, "no_flip", False):
         flip = False
     elif getattr(args, "flip", None) is None:
         flip = None  # neither option: the review uses the saved setting
+    if args.scope:
+        args.scope = review_scope(palace, args.scope)
+        scope_prompts(palace, args.scope)  # an unknown id is a one-line error
+    check_settings(args.new_limit, args.retention)
     # Open (and check) the database before the TUI starts, so a broken file is one line here.
     conn = store.connect()
     try:
@@ -73,9 +92,6 @@ def run(args: argparse.Namespace) -> int:
             scheduler.set_new_limit(conn, args.new_limit)
         if args.retention is not None:
             scheduler.set_desired_retention(conn, args.retention)
-        if args.scope:
-            args.scope = review_scope(palace, args.scope)
-            scope_prompts(palace, args.scope)  # an unknown id is a one-line error
         if flip is not None and not getattr(conn, "read_only", False):
             from palace.review import flip as flip_setting
 

@@ -15,6 +15,8 @@ from palace.screens.review import ReviewApp, ReviewScreen
 
 
 def _saved() -> str | None:
+    if not store.db_path().exists():  # a refused command may not even create the database
+        return None
     conn = sqlite3.connect(store.db_path())
     try:
         row = conn.execute("SELECT value FROM settings WHERE key = 'flip'").fetchone()

@@ -64,9 +64,10 @@ def check_settings(new_limit: int | None, retention: float | None) -> None:
     from palace.errors import PalaceError
 
     if new_limit is not None and not 0 <= new_limit <= 1000:
-        raise PalaceError(f"--new-limit {new_limit}: choose between 0 and 1000 new prompts a day")
+        raise PalaceError(f"new-prompt limit {new_limit} (--new-limit): choose between 0 and 1000")
     if retention is not None and not 0.7 <= retention <= 0.99:
-        raise PalaceError(f"--retention {retention}: choose between 0.70 and 0.99")
+        raise PalaceError(f"desired retention {retention} (--retention): "
+                          "choose between 0.70 and 0.99")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -50,6 +50,7 @@ def loop(args: argparse.Namespace) -> None:
     from train_sps import SHARED
 
     from dqn.config import get_preset
+    from dqn.overlap import OverlappedLearner
     from dqn.training import new_session
 
     values: dict[str, Any] = {**SHARED, "total_steps": 10_000_000, "episodes": 0,
@@ -62,8 +63,8 @@ def loop(args: argparse.Namespace) -> None:
         ("_gradient_step", "_gradient_step#", "_sample_targets", "_sample_targets#", "wait", "wait#"), 0.0)
     timed(agent, "_gradient_step", totals)
     timed(agent, "_sample_targets", totals)
-    if agent._learner is not None:
-        timed(agent._learner, "wait", totals)
+    if isinstance(agent.learner, OverlappedLearner):
+        timed(agent.learner.thread, "wait", totals)  # the acting thread joining the update
     events = agent.train(env, buffer)
 
     def run(n: int) -> None:

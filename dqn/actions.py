@@ -58,6 +58,12 @@ def map_env2model(action: int) -> int:
         ) from None
 
 
+def env_action_count(reduce_actions: bool, model_actions: int) -> int:
+    """How many env actions a random action is drawn from: Pong's 6 when they are reduced (the
+    draw is then mapped with `map_env_action`), else one per model output."""
+    return len(ENV_ACTION_NAMES) if reduce_actions else int(model_actions)
+
+
 def identity_action(action: int) -> int:
     """The map used when no reduction applies (CartPole, the `nature` preset)."""
     return int(action)

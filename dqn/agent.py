@@ -1,14 +1,21 @@
 """The DQN agent: ε-greedy acting, the Bellman update, and a training loop that yields events.
 
+`train` reads like the paper's loop: select_action, store, and every `train_frequency` steps
+sample + update, then sync the target twin every C episodes or steps. Who runs the update (at
+once, or on a second thread while the next steps are played: `overlap`) is the agent's
+`learner`, from `dqn.overlap`.
+
 The agent draws nothing and writes no files. `train` is a generator of `StepEvent` and
 `EpisodeEvent`; whoever iterates it (the CLI, the TUI, a test) decides what to show or save.
+The underscored methods the cards and the Workshop teach (`_train_q_online`, `_sample_targets`,
+`_gradient_step`, `_sync_target`, `_update_q_target`, `_reduce_epsilon`, `_load_input`) keep
+the article's names and are public API (docs/ARCHITECTURE.md).
 """
 
 from __future__ import annotations
 
 import math
 import random
-import sys
 import weakref
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -17,11 +24,17 @@ import gymnasium as gym
 import torch
 from torch import Tensor, nn, optim
 
-from dqn.actions import identity_action, map_env2model, map_env_action, map_model_action
+from dqn.actions import (
+    env_action_count,
+    identity_action,
+    map_env2model,
+    map_env_action,
+    map_model_action,
+)
 from dqn.config import Config
 from dqn.events import EpisodeEvent, StepEvent
 from dqn.network import build_network
-from dqn.overlap import BackgroundLearner
+from dqn.overlap import Learner, build_learner
 from dqn.replay_base import Experience, ReplayMemory
 from dqn.schedules import exponential_epsilon, linear_epsilon
 
@@ -39,10 +52,15 @@ def build_loss(name: str) -> nn.Module:
 
 
 class AgentDQN:
-    """Online and target Q-networks, an optimizer, ε and the step/episode counters."""
+    """Online and target Q-networks, an optimizer, ε and the step/episode counters.
+
+    `n_actions` is the number of model outputs; `env_actions` the size of the env's action
+    space that random actions are drawn from (by default Pong's 6 when `reduce_actions`, else
+    `n_actions`), so acting needs no env.
+    """
 
     def __init__(self, config: Config, obs_shape: tuple[int, ...], n_actions: int,
-                 device: torch.device | str | None = None) -> None:
+                 device: torch.device | str | None = None, env_actions: int | None = None) -> None:
         self.config = config
         # Process-wide torch settings this agent changes, put back by `close()`.
         self._torch_threads_before = torch.get_num_threads()
@@ -57,6 +75,11 @@ class AgentDQN:
             torch.set_flush_denormal(True)
         self.obs_shape = tuple(int(d) for d in obs_shape)
         self.n_actions = int(n_actions)
+        # ε-greedy's random actions: drawn from the agent's own copy of the env's action space,
+        # seeded at the first reset of each env (as the env's own space was before).
+        self.action_space = gym.spaces.Discrete(
+            env_action_count(config.reduce_actions, self.n_actions) if env_actions is None
+            else int(env_actions))
         if config.reduce_actions:
             self.map_env_action: Callable[[int], int] = map_env_action
             self.map_model_action: Callable[[int], int] = map_model_action
@@ -69,18 +92,10 @@ class AgentDQN:
         self.q_target.load_state_dict(self.q_online.state_dict())
         self.q_online.train()
         self._freeze(self.q_target)
-        # The network that chooses actions. In the one-thread loop it is q_online itself; with
-        # `overlap` it is a copy that lags one update behind (q_online is being trained on the
-        # learner thread meanwhile), refreshed at every training step.
-        self.q_actor: nn.Module = self.q_online
-        self._learner: BackgroundLearner | None = None
-        self._sync_pending = 0  # target syncs waiting for the update in flight
-        if config.overlap:
-            self.q_actor = self._new_network()
-            self.q_actor.load_state_dict(self.q_online.state_dict())
-            self._freeze(self.q_actor)
-            self._learner = BackgroundLearner(
-                (lambda: torch.set_flush_denormal(True)) if flush else None)
+        # Who runs the updates: at once on this thread, or (overlap) on a second thread while
+        # a copy one update behind (q_actor) plays. Built here: its copy's initialisation
+        # draws from torch's generator, between the twins and the optimizer.
+        self.learner: Learner = build_learner(self, config.overlap, flush)
         parameters = self.q_online.parameters()
         if config.optimizer == "rmsprop":
             self.optimizer: optim.Optimizer = optim.RMSprop(parameters, lr=config.learning_rate,
@@ -109,7 +124,8 @@ class AgentDQN:
         """An agent sized for `env`'s observations and (possibly reduced) actions."""
         from dqn.envs import n_actions
 
-        return cls(config, tuple(env.observation_space.shape), n_actions(config, env), device)
+        return cls(config, tuple(env.observation_space.shape), n_actions(config, env), device,
+                   env_actions=int(env.action_space.n))
 
     def _new_network(self) -> nn.Module:
         """A freshly initialised Q-network on the agent's device."""
@@ -137,29 +153,38 @@ class AgentDQN:
             x.mul_(1.0 / 255.0)
         return x
 
+    @property
+    def q_actor(self) -> nn.Module:
+        """The network that chooses actions: q_online itself, or with `overlap` a copy that lags
+        one update behind (q_online is being trained on the learner thread meanwhile)."""
+        return self.learner.q_actor
+
     def q_values(self, state: Any) -> Tensor:
         """Q-values of one state, one per model action (a CPU float tensor), for display."""
         with torch.inference_mode():
             return self.q_online(self._load_input(state))[0].cpu()
 
-    def select_action(self, env: gym.Env, epsilon: float, state: Any,
-                      network: nn.Module | None = None, coin: random.Random | None = None) -> int:
+    def select_action(self, epsilon: float, state: Any, network: nn.Module | None = None,
+                      coin: random.Random | None = None,
+                      action_space: gym.spaces.Space[Any] | None = None) -> int:
         """ε-greedy: with probability ε a random env action (reduced), else the argmax of Q.
 
         Returns the env action to play (for Pong with reduced actions: 0, 3 or 2). The greedy
         choice asks `network`, by default the acting network (q_actor, see `overlap`). The coin
-        is the agent's own generator unless `coin` is given (evaluation brings its own).
+        is the agent's own generator unless `coin` is given, and the random action comes from
+        the agent's `action_space` unless another is given (evaluation brings both its own).
         """
         coin = self._rng if coin is None else coin
         if coin.random() < epsilon:
-            return self.map_env_action(int(env.action_space.sample()))
+            action_space = self.action_space if action_space is None else action_space
+            return self.map_env_action(int(action_space.sample()))
         network = self.q_actor if network is None else network
         with torch.inference_mode():
             model_action = int(network(self._load_input(state)).argmax(dim=1))
         return self.map_model_action(model_action)
 
     # ---- learning ----
-    def _train_q_online(self, replay_buffer: ReplayMemory, loss_func: nn.Module | None = None) -> float | None:
+    def _train_q_online(self, replay_buffer: ReplayMemory) -> float | None:
         """One gradient step on a sampled batch; returns the loss, or None if the buffer is short.
 
         y = r + γ · max_a′ Q_target(s′, a′) · (1 − done),  ŷ = Q_online(s, a).
@@ -167,7 +192,7 @@ class AgentDQN:
         if not replay_buffer.enough():
             return None
         self.wait_for_learner()
-        return self._gradient_step(*self._sample_targets(replay_buffer), loss_func)
+        return self._gradient_step(*self._sample_targets(replay_buffer))
 
     def _sample_targets(self, replay_buffer: ReplayMemory) -> tuple[Tensor, Tensor, Tensor]:
         """A sampled batch's states, actions and Bellman targets y (from q_target, no grad)."""
@@ -177,12 +202,10 @@ class AgentDQN:
             y = rewards + self.config.gamma * next_q * (1.0 - done.float())
         return states, actions, y
 
-    def _gradient_step(self, states: Tensor, actions: Tensor, y: Tensor,
-                       loss_func: nn.Module | None = None) -> float:
+    def _gradient_step(self, states: Tensor, actions: Tensor, y: Tensor) -> float:
         """One optimizer step of q_online towards y on ŷ = Q_online(s, a); returns the loss."""
-        loss_func = self.loss_func if loss_func is None else loss_func
         yhat = self.q_online(states).gather(dim=1, index=actions.unsqueeze(1)).squeeze(1)
-        loss = loss_func(yhat, y)
+        loss = self.loss_func(yhat, y)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if self.config.max_grad_norm > 0:
@@ -190,45 +213,21 @@ class AgentDQN:
         self.optimizer.step()
         return float(loss.detach())
 
-    def _learn(self, replay_buffer: ReplayMemory, loss_func: nn.Module | None) -> float | None:
-        """The training step's update: in place, or (overlap) handed to the learner thread.
-
-        With overlap, the returned loss is the previous update's (the one that just finished).
-        """
-        learner = self._learner
-        if learner is None:
-            return self._train_q_online(replay_buffer, loss_func)
-        if not replay_buffer.enough():
-            return None
-        if self._sync_pending:  # the targets must come from the synced q_target
-            self.wait_for_learner()
-        batch = self._sample_targets(replay_buffer)  # meanwhile the update in flight runs on
-        self.wait_for_learner()
-        with torch.no_grad():  # the steps until the next training step act on these weights
-            for actor, online in zip(self.q_actor.parameters(), self.q_online.parameters(), strict=True):
-                actor.copy_(online)
-        learner.submit(self._gradient_step, *batch, loss_func)
-        return learner.take_loss()
-
     def wait_for_learner(self) -> None:
         """Finish the update in flight (overlap), and a target sync that waited for it.
 
-        Changes no value the one-thread loop would not have: the acting copy is only refreshed
-        at the next training step. Called before the weights are read or saved.
+        Called before the weights are read or saved; a no-op in the one-thread loop.
         """
-        if self._learner is not None and self._learner.wait():
-            for _ in range(self._sync_pending):  # several only for soft syncs (τ < 1) every step
-                self._sync_target()
-            self._sync_pending = 0
+        self.learner.wait()
 
     def _update_q_target(self, counter: int) -> bool:
-        """Sync q_target from q_online when `counter` (episodes or steps) is a multiple of C."""
+        """Sync q_target from q_online when `counter` (episodes or steps) is a multiple of C.
+
+        With overlap, a sync that falls while q_online is mid-update waits for that update.
+        """
         if counter <= 0 or counter % self.config.target_update_interval != 0:
             return False
-        if self._learner is not None and self._learner.busy:
-            self._sync_pending += 1  # q_online is mid-update: sync once that update is done
-            return True
-        self._sync_target()
+        self.learner.sync_target()
         return True
 
     def _sync_target(self) -> None:
@@ -250,13 +249,14 @@ class AgentDQN:
     # ---- episodes ----
     def _reset(self, env: gym.Env) -> tuple[Any, dict[str, Any]]:
         # The first reset of each env is seeded (seed + episodes so far, so a resumed run does
-        # not replay the same games); later resets continue the env's own random stream.
+        # not replay the same games), and the random actions with it; later resets continue
+        # the env's own random stream.
         if env in self._seeded_envs:
             state, info = env.reset()
         else:
             seed = self.config.seed + self.episode
             state, info = env.reset(seed=seed)
-            env.action_space.seed(seed)
+            self.action_space.seed(seed)
             self._seeded_envs.add(env)
         self._last_frame_number = info.get("frame_number")
         return state, info
@@ -289,7 +289,7 @@ class AgentDQN:
         while stored < target:
             state, _ = self._reset(env)
             while stored < target:
-                action = self.map_env_action(int(env.action_space.sample()))
+                action = self.map_env_action(int(self.action_space.sample()))
                 next_state, reward, terminated, truncated, _ = env.step(action)
                 replay_buffer.store(Experience(state, action, reward, next_state,
                                                self._done_flag(terminated, truncated)))
@@ -302,8 +302,7 @@ class AgentDQN:
         return stored
 
     def train(self, env: gym.Env, replay_buffer: ReplayMemory, steps: int | None = None,
-              episodes: int | None = None, loss_func: nn.Module | None = None,
-              ) -> Iterator[StepEvent | EpisodeEvent]:
+              episodes: int | None = None) -> Iterator[StepEvent | EpisodeEvent]:
         """Train for `steps` more agent steps or `episodes` more episodes, yielding events.
 
         With neither given, the config's budget is used (total_steps if set, else episodes),
@@ -328,66 +327,64 @@ class AgentDQN:
         sync_in_steps = c.target_update_unit == "steps"
         if self._flush_denormal:  # again: this thread may not be the one that built the agent
             torch.set_flush_denormal(True)
-        switch_interval = sys.getswitchinterval()
-        if self._learner is not None:
-            # Between two torch ops the learner thread needs the GIL for a moment; at Python's
-            # default 5 ms hand-over it waited behind the acting thread's Python code. 0.5 ms:
-            # ~7 % more steps/s (measured); restored when training stops.
-            sys.setswitchinterval(min(switch_interval, 0.0005))
 
-        try:
-            while self.step < last_step and self.episode < last_episode:
-                state, _ = self._reset(env)
-                self.episode += 1
-                total_reward = 0.0
-                loss_sum, loss_count, length = 0.0, 0, 0
-                while True:
-                    epsilon = self.epsilon
-                    action = self.select_action(env, epsilon, state)
-                    next_state, reward, terminated, truncated, info = env.step(action)
-                    replay_buffer.store(Experience(state, action, reward, next_state,
-                                                   self._done_flag(terminated, truncated)))
-                    self.step += 1
-                    length += 1
-                    self.frames += self._count_frames(info)
-                    total_reward += float(reward)
-                    loss = None
-                    if (self.step > c.learning_starts and self.step % c.train_frequency == 0
-                            and len(replay_buffer) >= warm):
-                        loss = self._learn(replay_buffer, loss_func)
-                        if loss is not None:
-                            loss_sum += loss
-                            loss_count += 1
-                    if sync_in_steps:
-                        self._update_q_target(self.step)
-                    if per_step_epsilon:
+        with self.learner.training():
+            try:
+                while self.step < last_step and self.episode < last_episode:
+                    state, _ = self._reset(env)
+                    self.episode += 1
+                    total_reward = 0.0
+                    loss_sum, loss_count, length = 0.0, 0, 0
+                    while True:
+                        epsilon = self.epsilon
+                        action = self.select_action(epsilon, state)
+                        next_state, reward, terminated, truncated, info = env.step(action)
+                        replay_buffer.store(Experience(state, action, reward, next_state,
+                                                       self._done_flag(terminated, truncated)))
+                        self.step += 1
+                        length += 1
+                        self.frames += self._count_frames(info)
+                        total_reward += float(reward)
+                        loss = None
+                        if (self.step > c.learning_starts and self.step % c.train_frequency == 0
+                                and len(replay_buffer) >= warm):
+                            # sample + gradient step (with overlap: the previous update's loss)
+                            loss = self.learner.update(replay_buffer)
+                            if loss is not None:
+                                loss_sum += loss
+                                loss_count += 1
+                        if sync_in_steps:
+                            self._update_q_target(self.step)
+                        if per_step_epsilon:
+                            self.epsilon = self._reduce_epsilon(self.epsilon)
+                        yield StepEvent(self.step, self.episode, float(reward), loss, epsilon,
+                                        self.frames, action)
+                        state = next_state
+                        if terminated or truncated:
+                            break
+                        if self.step >= last_step:
+                            return  # budget spent mid-episode: no episode end to report
+                    if not sync_in_steps:
+                        self._update_q_target(self.episode)
+                    if not per_step_epsilon:
                         self.epsilon = self._reduce_epsilon(self.epsilon)
-                    yield StepEvent(self.step, self.episode, float(reward), loss, epsilon, self.frames, action)
-                    state = next_state
-                    if terminated or truncated:
-                        break
-                    if self.step >= last_step:
-                        return  # budget spent mid-episode: no episode end to report
-                if not sync_in_steps:
-                    self._update_q_target(self.episode)
-                if not per_step_epsilon:
-                    self.epsilon = self._reduce_epsilon(self.epsilon)
-                yield EpisodeEvent(self.episode, self.step, total_reward,
-                                   loss_sum / loss_count if loss_count else None,
-                                   self.epsilon, self.frames, length)
-        finally:
-            # The last update may still be in flight (overlap): finish it before anyone reads
-            # the weights, however the loop ended (budget, episode count, or the caller stopping).
-            self.wait_for_learner()
-            sys.setswitchinterval(switch_interval)
+                    yield EpisodeEvent(self.episode, self.step, total_reward,
+                                       loss_sum / loss_count if loss_count else None,
+                                       self.epsilon, self.frames, length)
+            finally:
+                # The last update may still be in flight (overlap): finish it before anyone
+                # reads the weights, however the loop ended (budget, episode count, or the
+                # caller stopping).
+                self.wait_for_learner()
 
     def run(self, env: gym.Env, episodes: int = 10, epsilon: float = 0.0,
             seed: int | None = None, coin: random.Random | None = None,
             watch_first: Callable[[gym.Env], None] | None = None) -> list[float]:
         """Play `episodes` episodes with ε-greedy actions (no learning); returns their returns.
 
-        `coin` draws the ε coin flips (default: the agent's own generator, as in training);
-        `watch_first(env)` is called after the reset and after every step of the first
+        `coin` draws the ε coin flips (default: the agent's own generator, as in training), and
+        the random actions come from `env`'s own action space (seeded with `seed`), so playing
+        never draws from the training's random actions; `watch_first(env)` is called after the reset and after every step of the first
         episode (to record its frames).
         """
         self.wait_for_learner()
@@ -404,7 +401,7 @@ class AgentDQN:
                 watch(env)
             total = 0.0
             while True:
-                action = self.select_action(env, epsilon, state, latest, coin)
+                action = self.select_action(epsilon, state, latest, coin, env.action_space)
                 state, reward, terminated, truncated, _ = env.step(action)
                 total += float(reward)
                 if watch:
@@ -417,8 +414,7 @@ class AgentDQN:
     def close(self) -> None:
         """Finish the update in flight, let the learner thread go, and put back the process's
         torch settings (intra-op threads; the denormal flag of this thread, off by default)."""
-        if self._learner is not None:
-            self._learner.close()
+        self.learner.close()
         torch.set_num_threads(self._torch_threads_before)
         if self._flush_denormal:
             torch.set_flush_denormal(False)

@@ -22,7 +22,7 @@ Choices, written down:
   episodes on a separate env at ε = `eval_epsilon` (the paper: 0.05, with random no-op
   starts), learning nothing, and `best` is the checkpoint with the best evaluation mean.
   Without it, `best` follows the mean training return of the last `BEST_WINDOW` episodes.
-- RNG states (the agent's ε coin, the env and its action space) are saved with `last`, so a
+- RNG states (the agent's ε coin and random actions, the env) are saved with `last`, so a
   CartPole run stopped at an episode end and resumed continues exactly as if never stopped.
   ALE's emulator keeps a random state of its own, so a resumed Pong run is close, not equal.
 
@@ -101,13 +101,14 @@ def _rng_states(agent: AgentDQN, env: gym.Env) -> dict[str, Any]:
     return {
         "agent": agent.rng_state(),
         "env": env.unwrapped.np_random.bit_generator.state,
-        "action_space": env.action_space.np_random.bit_generator.state,
+        # The stream of ε-greedy's random actions: the agent's own copy of the action space.
+        "action_space": agent.action_space.np_random.bit_generator.state,
     }
 
 
 def _restore_rng_states(agent: AgentDQN, env: gym.Env, states: dict[str, Any]) -> None:
     env.unwrapped.np_random.bit_generator.state = states["env"]
-    env.action_space.np_random.bit_generator.state = states["action_space"]
+    agent.action_space.np_random.bit_generator.state = states["action_space"]
     # The env's random stream is already where the stopped run left it: the agent must not
     # reseed it at its first reset (it seeds every env it has not seen before).
     agent.load_rng_state(states["agent"], env)

@@ -56,25 +56,57 @@ def test_target_twin_is_a_frozen_copy(pong):
 def test_select_action_random_at_epsilon_one_greedy_at_zero(pong):
     _, env, agent = pong
     state, _ = env.reset(seed=0)
-    random_actions = {agent.select_action(env, 1.0, state) for _ in range(200)}
+    random_actions = {agent.select_action(1.0, state) for _ in range(200)}
     assert random_actions == {0, 2, 3}  # reduced env actions, all three seen
     q = agent.q_values(state)
     assert q.shape == (3,)
     greedy = (0, 3, 2)[int(q.argmax())]
-    assert {agent.select_action(env, 0.0, state) for _ in range(20)} == {greedy}
+    assert {agent.select_action(0.0, state) for _ in range(20)} == {greedy}
     # numpy states work too (the nature pipeline gives numpy arrays)
-    assert agent.select_action(env, 0.0, state.numpy()) == greedy
+    assert agent.select_action(0.0, state.numpy()) == greedy
+
+
+def test_the_agent_draws_its_random_actions_from_its_own_action_space(pong):
+    """No env needed to act: Pong's 6 env actions are drawn and reduced, as from the env's space."""
+    config, env, agent = pong
+    state, _ = env.reset(seed=0)
+    assert agent.action_space == gym.spaces.Discrete(6) == env.action_space
+    bare = AgentDQN(config, (4, 84, 84), 3, device="cpu")  # built with no env at all
+    assert bare.action_space == gym.spaces.Discrete(6)
+    assert AgentDQN(get_preset("cartpole"), (4,), 2, device="cpu").action_space == gym.spaces.Discrete(2)
+    bare.action_space.seed(7)  # at ε = 1 every call explores, whatever the coin says
+    drawn = [bare.select_action(1.0, state) for _ in range(50)]
+    reference = gym.spaces.Discrete(6, seed=7)  # the stream the env's own space gave before
+    assert drawn == [(0, 0, 2, 3, 2, 3)[int(reference.sample())] for _ in range(50)]
+    bare.action_space.seed(7)
+    assert [bare.select_action(1.0, state) for _ in range(50)] == drawn  # a seed replays them
+    # An action space given (evaluation's env) is drawn from instead, the agent's own is left alone.
+    before = bare.action_space.np_random.bit_generator.state
+    other = gym.spaces.Discrete(6, seed=1)
+    expected = gym.spaces.Discrete(6, seed=1)
+    assert [bare.select_action(1.0, state, action_space=other) for _ in range(20)] == \
+        [(0, 0, 2, 3, 2, 3)[int(expected.sample())] for _ in range(20)]
+    assert bare.action_space.np_random.bit_generator.state == before
+
+
+def test_training_seeds_the_agents_action_space_at_the_first_reset():
+    """The seed of the first reset (seed + episode) seeds the random actions, as before."""
+    config, env, agent, buffer = cartpole(epsilon_start="1", epsilon_min="1", learning_starts="1000")
+    actions = [e.action for e in agent.train(env, buffer, steps=40) if isinstance(e, StepEvent)]
+    reference = gym.spaces.Discrete(2, seed=config.seed)
+    assert actions == [int(reference.sample()) for _ in range(40)]
+    env.close()
 
 
 def test_train_q_online_returns_float_and_moves_only_q_online(pong):
     config, env, agent = pong
     buffer = ReplayBuffer(64, (4, 84, 84), 8, map_env2model=map_env2model, seed=0)
-    assert agent._train_q_online(buffer, agent.loss_func) is None  # not enough yet
+    assert agent._train_q_online(buffer) is None  # not enough yet
     agent.fill(env, buffer, percent=25)
     assert len(buffer) == 16
     target_before = [p.clone() for p in agent.q_target.parameters()]
     online_before = [p.clone() for p in agent.q_online.parameters()]
-    loss = agent._train_q_online(buffer, agent.loss_func)
+    loss = agent._train_q_online(buffer)
     assert isinstance(loss, float) and loss >= 0
     assert any(not torch.equal(a, b) for a, b in zip(online_before, agent.q_online.parameters(), strict=True))
     assert all(torch.equal(a, b) for a, b in zip(target_before, agent.q_target.parameters(), strict=True))
@@ -95,7 +127,8 @@ def test_bellman_target_and_mask():
         yhat = agent.q_online(states)[torch.arange(4), torch.tensor(actions)]
         expected = float(((yhat - y) ** 2).mean())
     buffer.rng.bit_generator.state = order
-    assert agent._train_q_online(buffer, torch.nn.MSELoss()) == pytest.approx(expected, rel=1e-5)
+    agent.loss_func = torch.nn.MSELoss()  # the expected value above is the squared error
+    assert agent._train_q_online(buffer) == pytest.approx(expected, rel=1e-5)
 
 
 def test_target_sync_in_episodes():

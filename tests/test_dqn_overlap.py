@@ -8,6 +8,7 @@ steps (so syncs fall both on training steps, while an update is in flight, and b
 
 from __future__ import annotations
 
+import sys
 import threading
 
 import pytest
@@ -17,6 +18,7 @@ from dqn.agent import AgentDQN
 from dqn.config import get_preset
 from dqn.envs import make_env
 from dqn.events import StepEvent
+from dqn.overlap import SWITCH_INTERVAL_S, OverlappedLearner, SameThreadLearner
 from dqn.replay import build_replay_buffer
 from dqn.seeding import set_config_seed
 
@@ -52,8 +54,55 @@ def test_the_nature_preset_overlaps_and_the_others_do_not():
     assert agent.q_actor is not agent.q_online and not any(p.requires_grad for p in agent.q_actor.parameters())
     assert same(weights(agent.q_actor), weights(agent.q_online))
     env.close()
+    assert isinstance(agent.learner, OverlappedLearner) and agent.q_actor is agent.learner.q_actor
+    env.close()
     agent, env, _ = build(overlap="false")
-    assert agent.q_actor is agent.q_online
+    assert isinstance(agent.learner, SameThreadLearner) and agent.q_actor is agent.q_online
+    env.close()
+
+
+@pytest.mark.parametrize("overlap", [True, False])
+def test_the_short_switch_interval_lasts_while_overlapped_training_runs(overlap):
+    """Set on the first step, put back when the loop stops early; the one-thread loop leaves it."""
+    sys.setswitchinterval(0.005)
+    agent, env, buffer = build(overlap=str(overlap))
+    seen = []
+    events = agent.train(env, buffer, steps=40)
+    for event in events:
+        seen.append(sys.getswitchinterval())
+        if isinstance(event, StepEvent) and event.step == 30:
+            break
+    events.close()  # the caller stops: the generator's cleanup runs now
+    assert set(seen) == ({SWITCH_INTERVAL_S} if overlap else {0.005})
+    assert sys.getswitchinterval() == 0.005
+    assert not (overlap and agent.learner.thread.busy)  # the last update was waited for
+    env.close()
+
+
+def test_a_target_sync_during_an_update_waits_for_it():
+    """q_target never copies half-updated weights: the sync is applied once the update is done."""
+    agent, env, _ = build(overlap="true")
+    learner = agent.learner
+    release = threading.Event()
+    target_before = weights(agent.q_target)
+
+    def update() -> float:  # an update in flight: q_online changes only once released
+        release.wait(5)
+        with torch.no_grad():
+            for p in agent.q_online.parameters():
+                p.add_(1.0)
+        return 0.5
+
+    learner.thread.submit(update)
+    assert agent._update_q_target(12)  # due (C = 12), but q_online is mid-update
+    assert same(weights(agent.q_target), target_before)
+    assert not agent._update_q_target(13)  # not due: nothing more is queued
+    release.set()
+    agent.wait_for_learner()
+    assert same(weights(agent.q_target), weights(agent.q_online))
+    assert not same(weights(agent.q_target), target_before)
+    assert learner.thread.take_loss() == 0.5
+    agent.close()
     env.close()
 
 

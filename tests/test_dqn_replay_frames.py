@@ -80,7 +80,7 @@ def test_every_stored_transition_equals_the_naive_one_after_several_wraps(seed):
     size = 97
     buffer, naive = fill_both(size, 700, seed)  # ~7 wrap-arounds, dozens of episode ends
     assert buffer.written > 5 * size
-    seen = {assert_matches(buffer, naive, slot) for slot in range(size) if buffer._valid[slot]}
+    seen = {assert_matches(buffer, naive, slot) for slot in range(size) if buffer.valid[slot]}
     assert len(seen) == len(buffer)
     # Nothing recent is lost: the newest transitions are all still there.
     assert set(range(len(naive) - 40, len(naive))) <= seen
@@ -113,7 +113,7 @@ def test_a_stack_never_mixes_two_episodes_and_reset_is_padded():
     buffer.store(Experience(torch.stack([c] * STACK), 2, 2.0, torch.stack([c, c, c, d]), False))
     first = buffer.transition(0)
     assert torch.equal(first.state, pad) and torch.equal(first.next_state, nxt)
-    second = next(buffer.transition(s) for s in range(50) if buffer._valid[s] and s != 0)
+    second = next(buffer.transition(s) for s in range(50) if buffer.valid[s] and s != 0)
     assert torch.equal(second.state, torch.stack([c] * STACK))
     assert torch.equal(second.next_state, torch.stack([c, c, c, d]))
     assert len(buffer) == 2 and buffer.written == 4  # one frame per transition + one per reset
@@ -124,7 +124,7 @@ def test_truncated_end_keeps_its_real_next_state_and_does_not_mark_done():
     for experience, _terminated, truncated in trajectory(30, seed=5):
         buffer.store(experience)
         if truncated:
-            slot = next(s for s in range(20) if buffer._valid[s]
+            slot = next(s for s in range(20) if buffer.valid[s]
                         and int(buffer.rewards[s]) == int(experience.reward))
             got = buffer.transition(slot)
             assert got.done is False
@@ -140,10 +140,10 @@ def test_no_sample_straddles_the_write_head_at_any_moment():
         buffer.store(experience)
         naive.append(experience)
         # The newest slot holds a next frame whose own next frame does not exist yet.
-        assert not buffer._valid[(buffer.pos - 1) % 12]
+        assert not buffer.valid[(buffer.pos - 1) % 12]
         # After every single write, every sampleable slot is still an exact transition.
         for slot in range(12):
-            if buffer._valid[slot]:
+            if buffer.valid[slot]:
                 assert_matches(buffer, naive, slot)
 
 

@@ -202,5 +202,5 @@ def test_closing_a_session_puts_torch_settings_back(tmp_path):
     assert torch.get_num_threads() == 1  # the run's own setting, process-wide
     session.close()
     assert torch.get_num_threads() == threads
-    assert session.agent._learner._executor is None  # the learner thread is gone
+    assert not session.agent.learner.thread.started  # the learner thread is gone
     torch.set_num_threads(before)

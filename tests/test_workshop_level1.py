@@ -57,9 +57,9 @@ def _sample_targets(self, replay_buffer):
     return s, a, y
 ''',
     "pl-epsilon-greedy": '''
-def select_action(self, env, epsilon, state, network=None, coin=None):
+def select_action(self, epsilon, state, network=None, coin=None, action_space=None):
     if random.random() < epsilon:  # another fair coin than the agent's
-        return self.map_env_action(int(np.random.randint(env.action_space.n)))
+        return self.map_env_action(int(np.random.randint(self.action_space.n)))
     net = network or self.q_actor
     with torch.no_grad():
         q = net(torch.as_tensor(state, dtype=torch.float32).unsqueeze(0))
@@ -113,7 +113,7 @@ def _sample_targets(self, replay_buffer):
     return s, a, r + self.config.gamma * best * done.float()  # the mask turned around
 ''', "y["),
     "pl-epsilon-greedy": ('''
-def select_action(self, env, epsilon, state, network=None, coin=None):
+def select_action(self, epsilon, state, network=None, coin=None, action_space=None):
     with torch.no_grad():  # never explores
         q = self.q_actor(torch.as_tensor(state, dtype=torch.float32).unsqueeze(0))
     return self.map_model_action(int(q.argmax()))

@@ -81,21 +81,16 @@ def count_actions(epsilon: float, draws: int, seed: int) -> dict[str, Any]:
 
     agent = shared_agent()
     state = shared_pong_state()
-    action_space = gymnasium.spaces.Discrete(len(ENV_ACTION_NAMES), seed=seed)
-
-    class _Env:  # select_action only reads env.action_space
-        pass
-
-    env = _Env()
-    env.action_space = action_space  # type: ignore[attr-defined]
     random_by_action = dict.fromkeys(MODEL_ACTION_CHOICES, 0)
     greedy_by_action = dict.fromkeys(MODEL_ACTION_CHOICES, 0)
     with one_torch_thread():
-        agent._rng.seed(seed)  # the agent's ε coin; reseeded so a seed reproduces the counts
+        # A coin and a draw of Pong's 6 env actions of this call's own, seeded so a seed
+        # reproduces the counts; the shared agent's own streams (its fills) are left alone.
+        coin, actions = random.Random(seed), gymnasium.spaces.Discrete(len(ENV_ACTION_NAMES), seed=seed)
         replay = random.Random(seed)
         for _ in range(draws):
             explored = replay.random() < epsilon
-            env_action = agent.select_action(env, epsilon, state)
+            env_action = agent.select_action(epsilon, state, coin=coin, action_space=actions)
             name = MODEL_ACTION_CHOICES[map_env2model(env_action)]
             (random_by_action if explored else greedy_by_action)[name] += 1
         q_values = agent.q_values(state).tolist()
@@ -574,7 +569,7 @@ def frame_buffer(buffer_size: Annotated[int, Range(1_000, 10_000_000)] = 1_000_0
         for experience in stream:
             frames.store(experience)
             full.store(experience)
-        slot = max(s for s in range(frames.size) if frames._valid[s])
+        slot = int(frames.valid.nonzero().max())  # the newest slot whose stacks can be rebuilt
         rebuilt = frames.transition(slot)
         same = torch.equal(rebuilt.state, torch.as_tensor(stream[-1].state)) and \
             torch.equal(rebuilt.next_state, torch.as_tensor(stream[-1].next_state))

@@ -169,10 +169,9 @@ def _seeded_run(seed: int, n_actions: int, epsilon: float) -> dict[str, list]:
     set_config_seed(seed)
     config = get_preset("cartpole").with_overrides({"seed": seed, "device": "cpu"})
     agent = AgentDQN(config, (4,), 2)
-    states = cartpole_states()  # built first: building it reseeds the env's action space
-    env = cartpole_env()
-    env.action_space.seed(seed)
-    actions = [agent.select_action(env, epsilon, states[i]) for i in range(n_actions)]
+    states = cartpole_states()
+    agent.action_space.seed(seed)  # the random actions' stream (the coin is seeded by config.seed)
+    actions = [agent.select_action(epsilon, states[i]) for i in range(n_actions)]
     buffer = ReplayBuffer(64, (4,), 8, state_dtype=torch.float32)  # sampler seeded from numpy
     for slot in range(64):
         marker = torch.tensor([float(slot), 0.0, 0.0, 0.0])  # the state remembers its slot

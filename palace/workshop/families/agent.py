@@ -10,7 +10,6 @@ import random
 from collections import Counter
 from typing import Any
 
-import gymnasium as gym
 import torch
 
 from dqn.agent import AgentDQN
@@ -90,13 +89,15 @@ def gradient_step_cases() -> list[Case]:
     def on(seed: int, steps: int = 2, loss=None, **overrides: Any):
         def run(fn):
             agent = make_agent(seed, **overrides)
+            if loss is not None:
+                agent.loss_func = loss  # the agent's loss, as a demo swaps it
             g = torch.Generator().manual_seed(seed + 1)
             losses = []
             for _ in range(steps):
                 states = torch.randn(32, OBS, generator=g)
                 actions = torch.randint(0, agent.n_actions, (32,), generator=g)
                 y = torch.randn(32, generator=g)
-                losses.append(fn(agent, states, actions, y, loss))
+                losses.append(fn(agent, states, actions, y))
             weights = [p.detach().clone() for p in agent.q_online.parameters()]
             target = [p.detach().clone() for p in agent.q_target.parameters()]
             return {"losses": losses, "q_online weights": weights, "q_target weights": target}
@@ -105,7 +106,7 @@ def gradient_step_cases() -> list[Case]:
     return [
         Case("one step: the loss and q_online's new weights", on(0, steps=1)),
         Case("two steps in a row (gradients must not pile up)", on(1, steps=2)),
-        Case("five steps, MSE passed in", on(2, steps=5, loss=torch.nn.MSELoss())),
+        Case("five steps, the agent's loss set to MSE", on(2, steps=5, loss=torch.nn.MSELoss())),
         Case("three actions, Huber", on(3, steps=3, actions=3)),
         Case("RMSprop, no gradient clipping", on(4, steps=3, optimizer="rmsprop", max_grad_norm=0)),
     ]
@@ -144,13 +145,6 @@ def sync_target_cases() -> list[Case]:
 
 
 # ---------------------------------------------------------------- ε-greedy
-class _Actions:
-    """What select_action reads of an env: its action space (a real Gymnasium space)."""
-
-    def __init__(self, n: int, seed: int) -> None:
-        self.action_space = gym.spaces.Discrete(n, seed=seed)
-
-
 def _greedy(agent: AgentDQN, state: Any, network: Any = None) -> int:
     net = agent.q_online if network is None else network
     with torch.no_grad():
@@ -184,7 +178,7 @@ def select_action_cases() -> list[Case]:
         def run(fn):
             actions = 3 if reduce else 2
             agent = make_agent(seed, actions=actions, reduce_actions=reduce)
-            env = _Actions(6 if reduce else 2, seed)
+            agent.action_space.seed(seed)  # Pong's 6 env actions when reduced, else 2
             coin = random.Random(seed)
             g = torch.Generator().manual_seed(seed)
             other = None
@@ -193,7 +187,7 @@ def select_action_cases() -> list[Case]:
             greedy, counts = 0, Counter()
             for _ in range(calls):
                 state = torch.randn(OBS, generator=g).numpy()
-                action = fn(agent, env, epsilon, state, other, coin)
+                action = fn(agent, epsilon, state, other, coin)
                 if isinstance(action, torch.Tensor) or not isinstance(action, int):
                     return f"select_action returned {type(action).__name__} {action!r}, expected an int env action"
                 valid = (0, 3, 2) if reduce else tuple(range(actions))

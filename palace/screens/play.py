@@ -19,7 +19,9 @@ from textual.screen import Screen
 from textual.widgets import Footer, Static
 from textual.worker import get_current_worker
 
+from palace.errors import one_line
 from palace.widgets.frame import FrameView
+from palace.widgets.steady import SteadyStatic
 
 SPEEDS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 
@@ -82,14 +84,15 @@ class PlayScreen(Screen):
             with Vertical(id="game"):
                 yield Static(title, id="pong-title")
                 yield FrameView(id="board")
-                yield Static("Loading Pong…", id="scoreline")
+                # Steady: their per-frame text lays the screen out only when its height may change.
+                yield SteadyStatic("Loading Pong…", id="scoreline")
             with Vertical(id="side"):
                 yield Static("What the agent sees: frames 1–4, 84×84", id="state-title")
                 with Grid(id="stack"):
                     for i in range(4):
                         yield FrameView(id=f"frame{i}", classes="stack-frame")
-                yield Static("", id="qvalues")
-                yield Static("", id="status")
+                yield SteadyStatic("", id="qvalues")
+                yield SteadyStatic("", id="status")
         yield Footer()
 
     def on_mount(self) -> None:
@@ -102,7 +105,7 @@ class PlayScreen(Screen):
         try:
             self.session = self._build_session()
         except Exception as exc:  # a broken checkpoint or a missing ROM: say so, do not crash
-            self.error = _one_line(exc)
+            self.error = one_line(exc)
             self.app.call_from_thread(self._show_error, self.error)
             return
         try:
@@ -260,7 +263,7 @@ class PlayScreen(Screen):
             try:
                 saved = self.session.save_buffer(data_dir())
             except Exception as exc:  # the game is over either way; say why nothing was kept
-                self.notify(f"Your game was not saved: {_one_line(exc)}", severity="warning")
+                self.notify(f"Your game was not saved: {one_line(exc)}", severity="warning")
         if saved is not None:
             self.app.notify(f"Your play is experience now: {self.session.saved_total} "
                             "transitions in your replay buffer (see the Plumb Line).", title="Pong")
@@ -318,5 +321,3 @@ def _q_text(tick: Any, source: str) -> str:
     return "\n".join(lines)
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__

@@ -106,6 +106,9 @@ def test_check_records_a_failure_then_a_pass_and_opens_the_solution(capsys, pala
     write_file(exercise_path(exercise), reference_code(exercise))
     code, out, _ = run(capsys, "check", exercise.id)
     assert code == 0 and "passed" in out
+    # Where the time went: the child's start-up, then each level it ran.
+    timing = next(line for line in out.splitlines() if line.startswith("time: "))
+    assert "s to start" in timing and "level 1 " in timing
     entry = load_progress()[exercise.id]
     assert entry["attempts"] == 2 and entry["failures"] == 1 and entry["status"] == "passing"
     assert entry["seconds_to_pass"] >= 0

@@ -153,7 +153,8 @@ def timing_line(report) -> str:
     parts = []
     if report.startup_seconds is not None:
         parts.append(f"{report.startup_seconds:.1f} s to start (the check's process loads torch)")
-    parts += [f"level {level} {seconds:.1f} s" for level, seconds in report.level_seconds.items()]
+    parts += [f"level {level} {seconds:.1f} s" if seconds >= 1 else f"level {level} {seconds:.2f} s"
+              for level, seconds in report.level_seconds.items()]
     return "time: " + (" · ".join(parts) if parts else f"{report.seconds:.1f} s in all")
 
 

@@ -266,3 +266,38 @@ def test_a_right_answer_may_rule_out_a_wrong_one():
     assert not graders.grade_recall(["0.99"], "0.995, not 0.99").right
     assert not graders.grade_recall(["0.99"], "0.99 (or 0.995)").right  # a hedge
     assert graders.grade_recall(["no pooling"], "no pooling at all").right
+
+
+def test_choice_by_the_learners_own_shortening_of_an_option():
+    options = ["There is no loss function at all, so the network has no way to measure its error",
+               "No one labels the right action; only a delayed reward says how good things went",
+               "Rewards are continuous numbers, and a network can only learn from class labels"]
+    said = "nobody labels the right action, only a delayed reward"
+    assert graders.grade_choice(options, "b", said).verdict == "right"
+    # the same words shown under another letter still name that option
+    assert graders.grade_choice(options, "b", said, option_order=[1, 2, 0]).verdict == "right"
+    assert graders.grade_choice(options, "b", "no loss function at all").verdict == "wrong"
+    # a negation the option lacks never names it; words shared by two options ask again
+    with pytest.raises(graders.AskAgain):
+        graders.grade_choice(options, "b", "not rewards are continuous numbers")
+    with pytest.raises(graders.AskAgain):
+        graders.grade_choice(options, "b", "the network")
+    spaced = ["zero_grad() and step()", "eval() and requires_grad = False"]
+    assert graders.grade_choice(spaced, "b", "eval() and requires_grad=False").verdict == "right"
+
+
+def test_cloze_whole_float_literals_and_a_trailing_comma():
+    fragment = "states = states.float().div_(255.0)"
+    for typed in ("states = states.float().div_(255)", "states = states.float().div_(255.)"):
+        assert graders.grade_cloze(fragment, typed).verdict == "right"
+    assert graders.grade_cloze(fragment, "states = states.float().div_(25.5)").verdict != "right"
+    assert graders.grade_cloze("x * 0.5", "x * 0.05").verdict != "right"
+    assert graders.grade_cloze("replace=False", "replace=False,").verdict == "right"
+
+
+def test_peg_number_with_a_percent_sign_and_order_ties_go_to_the_item_it_starts():
+    assert graders.grade_peg("20", "to_number", "nose", "20 %", word_to_number).verdict == "right"
+    items = ["fill stores random transitions", "select_action picks a",
+             "store writes the transition", "sample_batch draws a batch"]
+    got = graders.grade_order(items, "fill, select_action, store, sample_batch")
+    assert got.verdict == "right"

@@ -297,6 +297,9 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
     typed_text = normalise_text(typed)
     if typed_text in texts:  # an option's whole text (also a one-letter option)
         return chosen(texts.index(typed_text))
+    compact = [text.replace(" ", "") for text in texts]  # 'requires_grad=False' spaced or not
+    if typed_text.replace(" ", "") in compact and len(typed_text) > 1:
+        return chosen(compact.index(typed_text.replace(" ", "")))
     if m := _LETTER.match(typed):
         k = ord(m.group(1)) - ord("a")
         if 0 <= k < len(order):
@@ -322,7 +325,28 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
             return Grade("close", shown, "a spelling slip", 0.5,
                          char_diff(typed_text, texts[right_index]))
         return chosen(slips[0])
+    if (index := _option_by_words(typed, options)) is not None:
+        return chosen(index)
     raise AskAgain(f"that names no option: type {letters} or the start of an option")
+
+
+def _option_by_words(typed: str, options: Sequence[str]) -> int | None:
+    """The one option a learner's own shortening of it names ('nobody labels the right
+    action, only a delayed reward'): at least 3/4 of the typed key words (two or more) are
+    that option's, a quarter more than of any other option's; a negation the option does
+    not have never names it."""
+    words = set(key_words(typed).split())
+    if len(words) < 2:
+        return None
+    negations = len(_NEGATION.findall(normalise_text(typed)))
+    scores = []
+    for option in options:
+        own = set(key_words(option).split())
+        fair = negations <= len(_NEGATION.findall(normalise_text(option)))
+        scores.append(sum(word in own for word in words) / len(words) if fair else 0.0)
+    best = max(range(len(options)), key=scores.__getitem__)
+    rest = max((score for i, score in enumerate(scores) if i != best), default=0.0)
+    return best if scores[best] >= 0.75 and scores[best] - rest >= 0.25 else None
 
 
 # Separators a learner may type between item names, strongest first: items themselves may
@@ -364,7 +388,8 @@ def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
         if not part_text or not names:
             continue
         scores = [_name_score(part_text, name) for name in names]
-        best = max(range(len(names)), key=scores.__getitem__)
+        # a tie goes to the item the part starts: 'store' is 'store writes …', not 'fill stores …'
+        best = max(range(len(names)), key=lambda i: (scores[i], names[i].startswith(part_text)))
         sequence.append(best if scores[best] >= 0.6 else None)
     return sequence
 
@@ -414,7 +439,13 @@ def _code(text: str) -> str:
     leading '.' optional (the dot is in view before the blank)."""
     code = "".join(text.split()).replace('"', "'")
     code = re.sub(r"(?<=[(,])(?:dim|index)=", "", code)  # gather(1, idx) is gather(dim=1, index=idx)
+    code = _WHOLE_FLOAT.sub(r"\1", code).rstrip(",")  # div_(255.) is div_(255.0), 'x=1,' 'x=1'
     return code[1:] if code.startswith(".") else code
+
+
+# A whole number written as a float literal (255.0, 255.): the same divisor or factor in a
+# float expression, so the cloze compares it as the integer.
+_WHOLE_FLOAT = re.compile(r"(?<![\w.])(\d+)\.0*(?![\w.])")
 
 
 def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
@@ -493,7 +524,7 @@ def grade_peg(
     ('the fire', 'fire.', the story's 'moons' and 'big toes' too; bare consonants such as 'fr'
     are not words); to_number: the digits of the palace's word, exactly ('01' ≠ '1')."""
     if direction == "to_number":
-        typed = "".join(clean(given).split()).rstrip(".!")
+        typed = "".join(clean(given).split()).rstrip(".!%")  # '20 %' for the fill percentage
         if not typed:
             return Grade("wrong", number, "no answer")
         if typed == number:

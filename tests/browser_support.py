@@ -29,14 +29,21 @@ INSTALL_CHROMIUM = (f"{CHROMIUM} is missing: install Debian's Chromium with "
 # Runs in the page before textual.js: keeps a handle on the xterm.js Terminal that textual.js
 # assigns to `this.terminal`, and timestamps what the page receives and draws.
 INIT_SCRIPT = """
-window.__palace = {term: null, messages: [], renders: []};
+window.__palace = {term: null, messages: [], renders: [], hyperlinks: 0};
 (() => {
   const NativeWebSocket = window.WebSocket;
   window.WebSocket = class extends NativeWebSocket {
     constructor(...args) {
       super(...args);
       this.addEventListener('message', (e) => {
-        if (typeof e.data !== 'string') window.__palace.messages.push(performance.now());
+        if (typeof e.data === 'string') return;
+        window.__palace.messages.push(performance.now());
+        const bytes = new Uint8Array(e.data);  // OSC 8 (a hyperlink): ESC ] 8 ;
+        for (let i = 0; i + 3 < bytes.length; i++) {
+          if (bytes[i] === 27 && bytes[i + 1] === 93 && bytes[i + 2] === 56 && bytes[i + 3] === 59) {
+            window.__palace.hyperlinks++;
+          }
+        }
       });
     }
   };

@@ -7,6 +7,7 @@ passes alone and in any order. The page's text and colours are read from its ter
 
 from __future__ import annotations
 
+import re
 import time
 
 import pytest
@@ -246,3 +247,38 @@ def test_a_tab_beyond_the_session_limit_gets_a_message(tmp_path, browser):
                 second.close()
         finally:
             first.close()
+
+
+# What xterm.js in the page would turn into a clickable link: a URL in the text (its web-links
+# addon) or an OSC 8 hyperlink. The palace runs on the server, so a file path or a local URL
+# could not open in the learner's browser: everything it shows is plain text.
+URL_TEXT = re.compile(r"\b(https?|file|ftp)://", re.IGNORECASE)
+
+
+def assert_no_links(page: PalacePage, where: str) -> None:
+    screen = page.screen()
+    assert not URL_TEXT.search(screen), f"a URL the page would make clickable on {where}:\n{screen}"
+    assert page.page.evaluate("window.__palace.hyperlinks") == 0, f"an OSC 8 hyperlink on {where}"
+
+
+def test_the_palace_shows_no_link_the_browser_cannot_open_and_the_pages_reopen_button_works(tab):
+    assert_no_links(tab, "the map")
+    tab.press("?")
+    tab.wait_for_text("Keys —", "Quit the palace")
+    assert_no_links(tab, "help")
+    tab.press("Escape")
+    tab.wait_for_text("1 Drawing Table", "⏎ Open")
+    tab.press("1")
+    tab.wait_for_text("Objects in this room")
+    assert_no_links(tab, "the Drawing Table")
+    tab.press("Enter")
+    tab.wait_for_text("The scene")
+    assert_no_links(tab, "a card")
+    # The page's own control: when the palace quits, "Open it again" starts a new one.
+    tab.press("Control+q")
+    button = tab.page.locator("#closed button")
+    button.wait_for(state="visible", timeout=120_000)
+    button.click()
+    tab.page.wait_for_function("window.__palace && window.__palace.term !== null",
+                               timeout=120_000)
+    tab.wait_for_text(*ROOMS, "⏎ Open")

@@ -3,8 +3,8 @@
     python bench/demos.py [--repeats 5] [--room stone]
 
 Each demo runs once to warm up (imports, cached environments), then `--repeats` times; the line
-shows the median and whether it is under the 1 s bar of the issue. A demo that fails prints its
-error instead of a time. Always exits 0: it prints figures, it does not judge them.
+shows the median and whether it is under the 1 s bar (an experiment answers within a second).
+A demo that fails prints its error instead of a time. Always exits 0: it prints figures, it does not judge them.
 """
 
 from __future__ import annotations

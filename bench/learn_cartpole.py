@@ -8,7 +8,7 @@ wall time (training + evaluations) it took to reach the target, or that it did n
     python bench/learn_cartpole.py                    # the cartpole preset as dqn/config.py has it
     python bench/learn_cartpole.py --seed 3 --set learning_rate=5e-4
 
-Target (issue 2): within 100,000 env steps and 5 minutes on a 2-core CPU. CleanRL's reference
+Target: within 100,000 env steps and 5 minutes on a 2-core CPU. CleanRL's reference
 DQN reports 488.69 ± 16.11 after 500,000 steps.
 """
 

@@ -14,7 +14,7 @@ from palace.pong import DOWN, NOOP, UP, ActionHold, PongSession
 
 
 class OldHold:
-    """The hold before issue 13: a press held 0.25 s, a repeat extended it by 0.12 s."""
+    """The hold before the key-hold rework: a press held 0.25 s, a repeat extended it by 0.12 s."""
 
     def __init__(self, first_hold: float = 0.25, repeat_hold: float = 0.12) -> None:
         self.first_hold, self.repeat_hold = first_hold, repeat_hold

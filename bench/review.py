@@ -2,7 +2,7 @@
 
     python bench/review.py [--reviews 10000] [--prompts 226]
 
-Targets (issue 5): one rating (fsrs + SQLite transaction + COMMIT) under 10 ms; stats for
+Targets: one rating (fsrs + SQLite transaction + COMMIT) under 10 ms; stats for
 10,000 reviews under 300 ms. Runs in a throw-away data folder; real fsrs, real SQLite (WAL).
 """
 

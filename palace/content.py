@@ -14,7 +14,6 @@ which reuses `parse_palace` to collect every issue.
 from __future__ import annotations
 
 import functools
-import importlib
 import os
 import re
 import tomllib
@@ -230,12 +229,10 @@ def display_path(path: Path) -> str:
 
 @functools.cache
 def preset_values() -> dict[str, dict[str, Any]]:
-    """{preset: {field: value}} from dqn.config; empty when dqn.config is not importable."""
-    try:
-        config = importlib.import_module("dqn.config")
-    except ImportError:
-        return {}
+    """{preset: {field: value}} from dqn.config (which imports no torch)."""
     import dataclasses
+
+    from dqn import config
 
     values: dict[str, dict[str, Any]] = {}
     for name in config.PRESETS:
@@ -268,8 +265,6 @@ def placeholder_problem(match: re.Match[str]) -> str | None:
     """Why a placeholder cannot be filled, or None when it can."""
     values = preset_values()
     preset, name, spec = match.group(1), match.group(2), match.group(3)
-    if not values:
-        return f"placeholder {match.group(0)}: dqn.config is not importable"
     if preset not in values:
         return f"unknown placeholder {match.group(0)}: no preset {preset!r} (presets: {', '.join(values)})"
     if name not in values[preset]:

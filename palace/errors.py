@@ -5,6 +5,17 @@ class PalaceError(Exception):
     """A problem the user can fix (bad input, a broken file); str() is the one-line message."""
 
 
+def one_line(exc: BaseException, *, typed: bool = False, limit: int | None = None) -> str:
+    """An exception as one line: its message with each run of whitespace one space (the type's
+    name when it has none). `typed` puts the type first for what is not a PalaceError (a bug,
+    not the learner's to fix: "ValueError: …"); `limit` cuts the line at that many characters."""
+    text = " ".join(str(exc).split())
+    if typed and not isinstance(exc, PalaceError):
+        text = f"{type(exc).__name__}: {text or '(no message)'}"
+    text = text or type(exc).__name__
+    return text[:limit] if limit else text
+
+
 class OneLineCrash:
     """Mixin for the palace's Textual apps: an unhandled error ends the app with exit status 1
     and one line on the terminal (what failed, and where the full traceback was written:

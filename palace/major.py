@@ -68,11 +68,6 @@ def _decode_one(word: str) -> str:
     return "".join(_SOUNDS[ch] for ch in word if ch in _SOUNDS)
 
 
-def is_valid_peg(word: str, number: str) -> bool:
-    """Whether `word` encodes exactly `number` under the consonant rules ("ball", "95")."""
-    return bool(word.strip()) and word_to_number(word) == str(number).strip()
-
-
 @dataclass(frozen=True)
 class Major:
     rules: dict[str, str]  # digit → its consonant sounds, as text for the learner

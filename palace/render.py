@@ -6,11 +6,10 @@ and a Series a small plotext chart (a plain table of values if plotext is missin
 
 from __future__ import annotations
 
-import io
 from collections.abc import Iterable
 from typing import Any
 
-from rich.console import Console, Group, RenderableType
+from rich.console import Group, RenderableType
 from rich.markdown import Markdown
 from rich.table import Table as RichTable
 from rich.text import Text as RichText
@@ -42,14 +41,6 @@ def render_blocks(blocks: Iterable[Block], width: int = 80) -> Group:
             parts.append(RichText(""))
         parts.append(render_block(block, width))
     return Group(*parts)
-
-
-def render_to_text(blocks: Iterable[Block], width: int = 80, color: bool = False) -> str:
-    """The blocks as the terminal would print them (plain text unless `color`), for tests."""
-    console = Console(file=io.StringIO(), width=width, color_system="truecolor" if color else None,
-                      force_terminal=color, legacy_windows=False)
-    console.print(render_blocks(blocks, width))
-    return console.file.getvalue()  # type: ignore[attr-defined]
 
 
 def _table(block: Table) -> RenderableType:

@@ -5,6 +5,13 @@ from __future__ import annotations
 import pytest
 
 
+def pytest_collection_modifyitems(items):
+    """The browser tests (Chromium) are slow tests too: `-m "not slow"` leaves them out."""
+    for item in items:
+        if item.get_closest_marker("browser") is not None:
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(autouse=True)
 def palace_home(tmp_path_factory, monkeypatch):
     home = tmp_path_factory.mktemp("palace_home")

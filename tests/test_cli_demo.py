@@ -12,9 +12,21 @@ from palace import demos as demos_pkg
 from palace.cli import main
 from palace.demos.base import Choice, Range, demo
 from palace.demos.blocks import Image, Series, Table, Text
-from palace.render import IMAGE_ROWS, render_to_text
+from palace.render import IMAGE_ROWS, render_blocks
 
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def render_to_text(blocks: list, width: int = 80, color: bool = False) -> str:
+    """The blocks as the terminal would print them (plain text unless `color`)."""
+    import io
+
+    from rich.console import Console
+
+    console = Console(file=io.StringIO(), width=width, color_system="truecolor" if color else None,
+                      force_terminal=color, legacy_windows=False)
+    console.print(render_blocks(blocks, width))
+    return console.file.getvalue()
 
 
 @demo("Every kind of block")

@@ -65,6 +65,7 @@ def test_resume_needs_a_last_checkpoint_and_no_new_config(capsys, tmp_path):
     assert "no config.json" in _refused(capsys, ["train", "--resume", str(tmp_path)])
 
 
+@pytest.mark.slow
 def test_refusals_happen_before_torch_is_imported():
     code = (
         "import sys\n"
@@ -156,6 +157,7 @@ def test_a_short_real_pong_run_with_the_seed_preset(capsys, tmp_path):
         assert image.size == (160, 210) and image.is_animated
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_cleanly_after_saving_last(tmp_path):
     run = tmp_path / "run"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}

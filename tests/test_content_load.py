@@ -119,6 +119,7 @@ def test_compute_prediction_runs_the_function() -> None:
     assert compute_prediction(predict) == 42
 
 
+@pytest.mark.slow
 def test_loading_and_filling_import_no_torch() -> None:
     code = ("import sys, time; t = time.perf_counter(); from palace import content; "
             "content.CODE_PACKAGES += ('fixture_code',); from palace.content import load_palace; "

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from palace.major import ALL_NUMBERS, is_valid_peg, load_major, word_to_number
+from palace.major import ALL_NUMBERS, load_major, word_to_number
+
+
+def is_valid_peg(word: str, number: str) -> bool:
+    """Whether `word` encodes exactly `number` under the consonant rules ("ball", "95")."""
+    return bool(word.strip()) and word_to_number(word) == str(number).strip()
 
 ARTICLE_PEGS = {"0": "sea", "1": "tea", "3": "aim", "4": "ear", "00": "SOS", "01": "seat",
                 "10": "toes", "84": "fire", "95": "ball", "99": "Popeye"}

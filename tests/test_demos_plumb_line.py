@@ -33,6 +33,7 @@ def test_room_has_its_nine_demos_in_order():
                      "experience_tuple", "fill_buffer", "correlation", "frame_buffer", "your_buffer"]
 
 
+@pytest.mark.slow
 def test_importing_is_cheap_and_a_pong_demo_prints_nothing():
     # One fresh interpreter: importing loads no torch/gym; running a Pong demo writes nothing
     # to the terminal (ALE's banner would scribble over the TUI).

@@ -3,6 +3,7 @@ the window is big enough again (it stayed its 8 s, over a palace that fits)."""
 
 from __future__ import annotations
 
+import pytest
 from test_app_support import tiny_palace
 
 from palace.app import PalaceApp
@@ -34,6 +35,7 @@ async def test_the_too_small_notice_goes_after_resizing_back(tmp_path, palace_ho
         await pilot.press("q")
 
 
+@pytest.mark.slow
 def test_an_app_that_fails_exits_non_zero_with_one_line(tmp_path, palace_home):
     import os
     import subprocess

@@ -67,6 +67,7 @@ def test_the_database_a_folder(capsys, palace_home):
     assert store.DB_NAME in line and "is a folder" in line
 
 
+@pytest.mark.slow
 def test_a_data_dir_below_a_read_only_parent(tmp_path):
     parent = tmp_path / "locked"
     parent.mkdir()
@@ -81,6 +82,7 @@ def test_a_data_dir_below_a_read_only_parent(tmp_path):
     assert not (parent / "home").exists()
 
 
+@pytest.mark.slow
 def test_a_read_only_database_opens_read_only_and_refuses_writes(tmp_path):
     home = tmp_path / "home"
     home.mkdir()
@@ -101,6 +103,7 @@ def test_a_read_only_database_opens_read_only_and_refuses_writes(tmp_path):
     assert _folder_bytes(home) == before
 
 
+@pytest.mark.slow
 def test_a_migration_that_fails_leaves_the_file_byte_identical(tmp_path):
     """A version-1 file whose upgrade cannot run (a `settings` table is already there)."""
     db = tmp_path / store.DB_NAME
@@ -120,6 +123,7 @@ def test_a_migration_that_fails_leaves_the_file_byte_identical(tmp_path):
     assert _folder_bytes(tmp_path) == before  # same bytes, and no -wal/-shm/-journal beside it
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("content", [b"not a database at all", b"SQLite format 3\x00" + b"\xff" * 200])
 def test_a_refused_file_gets_nothing_created_beside_it(tmp_path, content):
     (tmp_path / store.DB_NAME).write_bytes(content)
@@ -129,6 +133,7 @@ def test_a_refused_file_gets_nothing_created_beside_it(tmp_path, content):
     assert _folder_bytes(tmp_path) == before
 
 
+@pytest.mark.slow
 def test_four_processes_creating_a_fresh_folder_at_once(tmp_path):
     code = ("import sys; from pathlib import Path; from palace.review import store; "
             "c = store.connect(Path(sys.argv[1]) / store.DB_NAME); "

@@ -105,6 +105,7 @@ def test_a_failed_write_leaves_the_old_file_and_no_temp(tmp_path):
     _no_temp_left(tmp_path)
 
 
+@pytest.mark.slow
 def test_export_on_a_full_disk_is_one_line(tmp_path, palace_home):
     """A real short write: the file-size limit makes the kernel refuse the bytes (EFBIG)."""
     target = tmp_path / "out.json"

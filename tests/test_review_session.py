@@ -72,9 +72,8 @@ def test_eight_lapses_make_a_leech(conn):
             now = scheduler.rate(conn, sched, "bad.story.x", 3, when=now).due
         result = scheduler.rate(conn, sched, "bad.story.x", 1, when=now)
         now = result.due
-    assert result.leech and scheduler.is_leech(conn, "bad.story.x")
-    assert scheduler.leeches(conn) == [("bad.story.x", scheduler.LEECH_LAPSES)]
-    assert not scheduler.is_leech(conn, "other")
+    assert result.leech
+    assert scheduler.leeches(conn) == [("bad.story.x", scheduler.LEECH_LAPSES)]  # not "other"
 
 
 def test_queue_due_first_oldest_first_then_new_in_route_order(conn):

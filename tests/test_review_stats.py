@@ -90,6 +90,7 @@ def test_room_progress_for_the_map(conn):
     assert progress["stone"].mastery is None
 
 
+@pytest.mark.slow
 def test_room_progress_does_not_import_torch(palace_home):
     import subprocess
     import sys
@@ -125,15 +126,14 @@ async def test_the_stats_screen_shows_the_numbers(conn):
 
 
 def test_leeches_are_exposed_for_the_card_screen(conn):
-    from palace.review.progress import is_leech, leech_ids
+    from palace.review.progress import leech_ids
 
     conn.execute("BEGIN IMMEDIATE")
     conn.execute("INSERT INTO prompt_state VALUES ('table.fish.ear', 2, NULL, 1.0, 9.0, "
                  "'2030-01-01T00:00:00.000000Z', '2026-01-01T00:00:00.000000Z', 20, 8, "
                  "'2025-01-01T00:00:00.000000Z')")
     conn.execute("COMMIT")
-    assert is_leech("table.fish.ear") and not is_leech("table.fish.peg84")
-    assert leech_ids() == {"table.fish.ear": 8}
+    assert leech_ids() == {"table.fish.ear": 8}  # table.fish.peg84 (never lapsed) is none
     stats = compute_stats(make_palace(), conn)
     assert stats.leeches == [("table.fish.ear", 8)]
     assert "table.fish.ear  (8 lapses)" in render_text(stats)

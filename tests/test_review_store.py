@@ -142,6 +142,7 @@ for i in range(300):
 """
 
 
+@pytest.mark.slow
 def test_two_instances_rating_at_once_do_not_corrupt_the_file(palace_home):
     """Two processes (two app instances) write to one database at the same time."""
     store.connect().close()
@@ -168,6 +169,7 @@ for i in range(100000):
 """
 
 
+@pytest.mark.slow
 def test_sigkill_mid_session_loses_no_committed_rating(palace_home):
     env = {**os.environ, "PALACE_HOME": str(palace_home)}
     proc = subprocess.Popen([sys.executable, "-c", _RATER], stdout=subprocess.PIPE, text=True,

@@ -530,7 +530,7 @@ def correlation(batch_size: Annotated[int, Range(2, 64)] = 32,
     ]
 
 
-# ---------------------------------------------------------------- the frame-level buffer (issue 7)
+# ---------------------------------------------------------------- the frame-level buffer
 
 
 @functools.cache

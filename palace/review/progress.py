@@ -51,11 +51,6 @@ def room_progress(palace: Any, conn: sqlite3.Connection | None = None) -> dict[s
     return result
 
 
-def is_leech(prompt_id: str) -> bool:
-    """Whether a prompt has lapsed LEECH_LAPSES times (its card should invite a new story)."""
-    return prompt_id in leech_ids()
-
-
 def leech_ids() -> dict[str, int]:
     """Every leech: prompt id → lapses (for the card screen's 'rewrite this story' nudge)."""
     conn = store.connect()

@@ -227,12 +227,6 @@ def format_interval(interval: timedelta) -> str:
     return f"{days / 365:.1f}y".replace(".0y", "y")
 
 
-def is_leech(conn: sqlite3.Connection, prompt_id: str) -> bool:
-    row = conn.execute("SELECT lapses FROM prompt_state WHERE prompt_id = ?",
-                       (prompt_id,)).fetchone()
-    return row is not None and row[0] >= LEECH_LAPSES
-
-
 def leeches(conn: sqlite3.Connection) -> list[tuple[str, int]]:
     """(prompt id, lapses) of every leech, worst first."""
     rows = conn.execute("SELECT prompt_id, lapses FROM prompt_state WHERE lapses >= ? "

@@ -18,7 +18,7 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from palace import paths
-from palace.errors import PalaceError
+from palace.errors import PalaceError, one_line
 
 DB_NAME = "reviews.sqlite3"
 APPLICATION_ID = 0x44514E50  # "DQNP": marks the file as ours
@@ -89,10 +89,6 @@ def db_path() -> Path:
     return paths.data_dir() / DB_NAME
 
 
-def _one_line(exc: object) -> str:
-    return " ".join(str(exc).split())[:120]
-
-
 def _move_aside_hint(path: Path) -> str:
     return f"move it aside (mv '{path}' '{path}.bad') and palace starts a fresh one"
 
@@ -120,7 +116,7 @@ def inspect(path: Path) -> int:
     try:
         conn = sqlite3.connect(uri, uri=True, timeout=5)
     except sqlite3.Error as exc:
-        raise PalaceError(f"{path}: cannot open the review database ({_one_line(exc)})") from None
+        raise PalaceError(f"{path}: cannot open the review database ({one_line(exc, limit=120)})") from None
     try:
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
         app_id = conn.execute("PRAGMA application_id").fetchone()[0]
@@ -143,7 +139,7 @@ def inspect(path: Path) -> int:
                               + _move_aside_hint(path))
         return version
     except sqlite3.DatabaseError as exc:
-        raise PalaceError(f"{path}: review database is unreadable ({_one_line(exc)}); "
+        raise PalaceError(f"{path}: review database is unreadable ({one_line(exc, limit=120)}); "
                           + _move_aside_hint(path)) from None
     finally:
         conn.close()
@@ -244,7 +240,7 @@ def _connect(path: Path, upgrade: bool) -> PalaceConnection:
         conn = sqlite3.connect(path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None,
                                check_same_thread=False, factory=PalaceConnection)
     except sqlite3.Error as exc:
-        raise PalaceError(f"{path}: cannot open the review database ({_one_line(exc)})") from None
+        raise PalaceError(f"{path}: cannot open the review database ({one_line(exc, limit=120)})") from None
     conn.row_factory = sqlite3.Row
     try:
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
@@ -260,7 +256,7 @@ def _connect(path: Path, upgrade: bool) -> PalaceConnection:
     except sqlite3.DatabaseError as exc:
         conn.close()
         _remove_new_side_files(path, before)
-        raise PalaceError(f"{path}: cannot prepare the review database ({_one_line(exc)}); "
+        raise PalaceError(f"{path}: cannot prepare the review database ({one_line(exc, limit=120)}); "
                           "it was left as it was") from None
     except BaseException:
         conn.close()
@@ -291,7 +287,7 @@ def _connect_read_only(path: Path, version: int) -> PalaceConnection:
         conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
     except sqlite3.Error as exc:
         raise PalaceError(f"{path}: cannot open the read-only review database "
-                          f"({_one_line(exc)})") from None
+                          f"({one_line(exc, limit=120)})") from None
     conn.row_factory = sqlite3.Row
     conn.read_only = True
     return conn

@@ -22,15 +22,8 @@ from textual.widgets import Button, Input, Label, LoadingIndicator, Markdown, St
 from textual.worker import get_current_worker
 
 from palace.demos import blocks
+from palace.errors import one_line
 from palace.widgets.frame import FrameView
-
-
-def one_line(exc: BaseException) -> str:
-    """An exception as one line: DemoParamError reads as its message, others with their type."""
-    from palace.errors import PalaceError
-
-    text = " ".join(str(exc).split()) or "(no message)"
-    return text if isinstance(exc, PalaceError) else f"{type(exc).__name__}: {text}"
 
 
 def block_widgets(block: Any) -> list[Widget]:
@@ -200,7 +193,7 @@ class DemoPanel(Vertical):
         try:
             demo = get_demo(self.ref)
         except Exception as exc:
-            self.app.call_from_thread(self._fail, f"cannot load the experiment: {one_line(exc)}")
+            self.app.call_from_thread(self._fail, f"cannot load the experiment: {one_line(exc, typed=True)}")
             return
         self.app.call_from_thread(self._show_demo, demo)
 
@@ -239,7 +232,7 @@ class DemoPanel(Vertical):
         try:
             param.convert(self._raw(param))
         except Exception as exc:
-            return one_line(exc)
+            return one_line(exc, typed=True)
         return None
 
     @on(Input.Changed, ".param-input")
@@ -309,7 +302,7 @@ class DemoPanel(Vertical):
             results = self.demo.run(**raw)
         except Exception as exc:  # any failure of a demo is a message in the panel
             if not worker.is_cancelled:
-                self.app.call_from_thread(self._fail, f"the experiment failed: {one_line(exc)}",
+                self.app.call_from_thread(self._fail, f"the experiment failed: {one_line(exc, typed=True)}",
                                           run_number)
             return
         if not worker.is_cancelled:
@@ -324,7 +317,7 @@ class DemoPanel(Vertical):
         try:
             widgets = result_widgets(results)
         except Exception as exc:
-            self._fail(f"cannot draw the results: {one_line(exc)}", run_number)
+            self._fail(f"cannot draw the results: {one_line(exc, typed=True)}", run_number)
             return
         await area.mount_all(widgets)
         self._show_command(raw or {})

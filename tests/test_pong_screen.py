@@ -123,3 +123,16 @@ def test_the_game_over_line_keeps_the_scoreboards_order_and_explains_the_last_pi
     assert "The computer wins, Computer 21 – You 0" in line and "still shows 20" in line
     assert "You win, Computer 3 – You 21" in game_over_line(3, 21)
     assert "still shows" not in game_over_line(2, 1)  # a time limit: the picture is right
+
+
+async def test_without_a_shipped_agent_the_screen_plays_on_and_says_so(tmp_path, monkeypatch):
+    import palace.pong
+
+    monkeypatch.setattr(palace.pong, "SHIPPED_AGENT", tmp_path / "none.pt")
+    screen = PlayScreen(mode="watch", seed=0)
+    app = PongTestApp(screen)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await wait_for(pilot, lambda: screen.last_tick is not None)
+        assert screen.error is None and screen.no_agent and screen.session.agent is None
+        status = str(screen.query_one("#status", Static).render())
+        assert "random policy" in status and "no trained agent in this install" in status

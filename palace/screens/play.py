@@ -55,6 +55,7 @@ class PlayScreen(Screen):
         self.mode = mode
         self.checkpoint = checkpoint
         self.no_agent = no_agent
+        self.fallback = False  # no_agent because this install has no trained agent
         self.epsilon = epsilon
         self.speed = speed
         self.seed = seed
@@ -136,11 +137,21 @@ class PlayScreen(Screen):
                 next_time = time.monotonic()
 
     def _build_session(self) -> Any:
-        from palace.pong import PongSession, load_pong_agent, shipped_agent
+        from palace.pong import SHIPPED_AGENT, PongSession, load_pong_agent
 
         agent = None
+        if not self.no_agent and self.checkpoint is None and not SHIPPED_AGENT.is_file():
+            # An install without the trained agent (a checkout before its run is shipped): play
+            # on without one, and say so, rather than leave the learner at an error.
+            self.no_agent = True
+            self.fallback = True
+            baseline = "a random policy plays" if self.mode == "watch" else \
+                "the Q-values are an untrained network's"
+            self.app.call_from_thread(self.notify, f"No trained agent in this install yet, so "
+                                      f"{baseline} (docs/RESULTS.md says where its run stands).",
+                                      title="Pong", severity="warning", timeout=8)
         if not self.no_agent:
-            agent = load_pong_agent(self.checkpoint or shipped_agent())
+            agent = load_pong_agent(self.checkpoint or SHIPPED_AGENT)
         return PongSession(mode=self.mode, agent=agent, epsilon=self.epsilon, seed=self.seed,
                            speed=self.speed, draw_fps=self.draw_fps, max_frames=self.max_frames,
                            hold=self.hold)
@@ -179,6 +190,8 @@ class PlayScreen(Screen):
     def _status_text(self, tick: Any) -> str:
         who = "you" if self.mode == "play" else ("random policy" if self.no_agent else "agent")
         parts = [f"action ({who}): {_action_label(tick.action)}"]
+        if self.fallback:
+            parts.append("(no trained agent in this install yet)")
         if self.mode == "watch":
             parts.append(f"ε = {self.epsilon:.2f}  (+/-)")
         else:

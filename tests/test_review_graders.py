@@ -282,6 +282,11 @@ def test_choice_by_the_learners_own_shortening_of_an_option():
         graders.grade_choice(options, "b", "not rewards are continuous numbers")
     with pytest.raises(graders.AskAgain):
         graders.grade_choice(options, "b", "the network")
+    short = ["the reward", "done", "the next state"]  # a short option with one word more
+    assert graders.grade_choice(short, "b", "the done flag").verdict == "right"
+    assert graders.grade_choice(short, "b", "the next state flag").verdict == "wrong"
+    with pytest.raises(graders.AskAgain):
+        graders.grade_choice(short, "b", "not done")
     spaced = ["zero_grad() and step()", "eval() and requires_grad = False"]
     assert graders.grade_choice(spaced, "b", "eval() and requires_grad=False").verdict == "right"
 

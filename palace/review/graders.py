@@ -346,7 +346,12 @@ def _option_by_words(typed: str, options: Sequence[str]) -> int | None:
         scores.append(sum(word in own for word in words) / len(words) if fair else 0.0)
     best = max(range(len(options)), key=scores.__getitem__)
     rest = max((score for i, score in enumerate(scores) if i != best), default=0.0)
-    return best if scores[best] >= 0.75 and scores[best] - rest >= 0.25 else None
+    if scores[best] >= 0.75 and scores[best] - rest >= 0.25:
+        return best
+    # a short option said with one word more ('the done flag' for 'done'), inside no other
+    inside = [i for i, option in enumerate(options) if (own := set(key_words(option).split()))
+              and own <= words and len(words - own) <= 1 and scores[i] > 0]
+    return inside[0] if len(inside) == 1 else None
 
 
 # Separators a learner may type between item names, strongest first: items themselves may

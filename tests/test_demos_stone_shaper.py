@@ -21,9 +21,9 @@ def of(blocks: list, kind: type) -> list:
     return [b for b in blocks if isinstance(b, kind)]
 
 
-def test_room_has_its_four_demos() -> None:
+def test_room_has_its_five_demos() -> None:
     names = [d.name for d in room_demos("stone-shaper")]
-    assert names == ["epsilon_decay", "discount_table", "seeding", "episode_summary"]
+    assert names == ["epsilon_decay", "discount_table", "seeding", "episode_summary", "shipped_run"]
 
 
 def test_epsilon_decay_of_the_seed_preset() -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
-import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,12 +36,12 @@ from palace.content import (
 )
 from palace.errors import PalaceError
 from palace.live_code import live_source
+from palace.major import PEG_IN_TEXT
 from palace.review import kinds
 
 MIN_CARDS_PER_ROOM = 6
 MIN_PROMPTS_PER_CARD = 3
 SLOW_PREDICT_S = 1.0  # predict functions run when a prompt is shown: above this, say so
-PEG_IN_TEXT = re.compile(r"([A-Za-z]+)\s*\((\d{1,2})\)")  # "binoculars of fire (84)"
 
 
 @dataclass

@@ -34,6 +34,9 @@ _SPELLINGS: list[tuple[str, str]] = [
     (r"c(?=[eiy])", "s"), (r"c", "K"),
     (r"g(?=[eiy])", "j"), (r"g", "K"),
 ]
+# A peg written into a card's text as `word (NN)` ("binoculars of fire (84)", "two MOONS (32)").
+PEG_IN_TEXT = re.compile(r"([A-Za-z]+)\s*\((\d{1,2})\)")
+
 _SOUNDS = {"s": "0", "z": "0", "t": "1", "d": "1", "T": "1", "n": "2", "m": "3", "r": "4",
            "l": "5", "j": "6", "S": "6", "K": "7", "k": "7", "f": "8", "v": "8", "p": "9", "b": "9"}
 # Words whose g is hard before e/i/y (the rule above would make it soft), and other

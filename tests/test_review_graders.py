@@ -306,3 +306,24 @@ def test_peg_number_with_a_percent_sign_and_order_ties_go_to_the_item_it_starts(
              "store writes the transition", "sample_batch draws a batch"]
     got = graders.grade_order(items, "fill, select_action, store, sample_batch")
     assert got.verdict == "right"
+
+
+def test_a_plural_peg_is_right_only_when_the_story_writes_it():
+    # 'shoes' spells 60 (its s is a 0): wrong for 6, unless the card's story uses it as the peg
+    assert graders.grade_peg("6", "to_word", "shoe", "shoes", word_to_number).verdict == "wrong"
+    assert graders.grade_peg("32", "to_word", "moon", "moons", word_to_number).verdict == "wrong"
+    story = frozenset({"moons"})  # "32 silver MOONS (32) fly off his blade"
+    assert graders.grade_peg("32", "to_word", "moon", "the moons", word_to_number,
+                             story).verdict == "right"
+    assert graders.grade_peg("6", "to_word", "shoe", "shoes", word_to_number,
+                             story).verdict == "wrong"
+
+
+def test_the_peg_kind_reads_the_story_words_of_its_number():
+    from palace.content import load_palace
+    from palace.review.session import prepare
+
+    palace = load_palace()
+    prompt = palace.prompt("stone.brain-copy.peg-10")  # its story: "big TOES (10)"
+    view = prepare(palace, prompt)
+    assert view.grade_context["story_words"] == frozenset({"toes"})

@@ -524,10 +524,13 @@ def grade_peg(
     palace_word: str,
     given: str,
     word_to_number: Callable[[str], str],
+    story_words: frozenset[str] = frozenset(),
 ) -> Grade:
     """Major-system pegs. to_word: any real word whose consonants spell the number is right
-    ('the fire', 'fire.', the story's 'moons' and 'big toes' too; bare consonants such as 'fr'
-    are not words); to_number: the digits of the palace's word, exactly ('01' ≠ '1')."""
+    ('the fire', 'fire.'), and so are the story's own words for it (`story_words`: "two MOONS
+    (32)" makes 'moons' right for 32, though its s spells a 0); any other plural spells its s
+    ('shoes' is 60, not 6). Bare consonants such as 'fr' are not words. to_number: the digits
+    of the palace's word, exactly ('01' ≠ '1')."""
     if direction == "to_number":
         typed = "".join(clean(given).split()).rstrip(".!%")  # '20 %' for the fill percentage
         if not typed:
@@ -556,9 +559,7 @@ def grade_peg(
             decoded = word_to_number(word)
         except ValueError:
             return False
-        if decoded == number:
-            return True
-        return word.endswith("s") and len(word) > 3 and word_to_number(word[:-1]) == number
+        return decoded == number or word in story_words
 
     if all(_VOWELS & set(w) for w in words) and (spells(phrase.replace(" ", "")) or
                                                  spells(words[-1])):

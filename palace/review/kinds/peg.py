@@ -29,10 +29,14 @@ class Peg(PromptKind):
                         "'to_word' or 'to_number'")
 
     def prepare(self, prompt: Any, view: Any) -> None:
-        from palace.major import load_major, word_to_number
+        from palace.major import PEG_IN_TEXT, load_major, word_to_number
 
         view.grade_context["palace_word"] = load_major().peg(prompt.number)
         view.grade_context["word_to_number"] = word_to_number
+        # The story's own peg words for this number ("two MOONS (32)"): right, plural and all.
+        view.grade_context["story_words"] = frozenset(
+            word.casefold() for word, number in PEG_IN_TEXT.findall(view.story)
+            if number == prompt.number)
 
     def grade(self, prompt: Any, given: str, context: Mapping[str, Any]) -> Grade:
         from palace.review import graders
@@ -41,7 +45,7 @@ class Peg(PromptKind):
         if word_to_number is None or palace_word is None:
             raise ValueError("a peg prompt needs palace_word and word_to_number")
         return graders.grade_peg(str(prompt.number), prompt.direction or "to_word", palace_word,
-                                 given, word_to_number)
+                                 given, word_to_number, context.get("story_words", frozenset()))
 
     def anki_answer(self, prompt: Any, view: Any) -> str:
         word = view.grade_context.get("palace_word", "")

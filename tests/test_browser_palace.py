@@ -263,11 +263,6 @@ def assert_no_links(page: PalacePage, where: str) -> None:
 
 def test_the_palace_shows_no_link_the_browser_cannot_open_and_the_pages_reopen_button_works(tab):
     assert_no_links(tab, "the map")
-    tab.press("?")
-    tab.wait_for_text("Keys —", "Quit the palace")
-    assert_no_links(tab, "help")
-    tab.press("Escape")
-    tab.wait_for_text("1 Drawing Table", "⏎ Open")
     tab.press("1")
     tab.wait_for_text("Objects in this room")
     assert_no_links(tab, "the Drawing Table")

@@ -72,13 +72,10 @@ def room_demos(room_id: str) -> list[Any]:
 
 
 def parse_assignments(items: list[str]) -> dict[str, str]:
-    values: dict[str, str] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise PalaceError(f"parameter {item!r} is not KEY=VALUE (e.g. skip=6)")
-        values[key.strip().replace("-", "_")] = value.strip()
-    return values
+    from palace.commands.values import key_values
+
+    return key_values(items, lambda item: f"parameter {item!r} is not KEY=VALUE (e.g. skip=6)",
+                      dashes=True)
 
 
 def list_demos(console: Any) -> None:

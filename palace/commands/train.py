@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from palace.commands.values import device_name, whole_number
+from palace.commands.values import device_name, key_values, whole_number
 from palace.errors import PalaceError
 
 if TYPE_CHECKING:
@@ -108,13 +108,7 @@ def _positive_int(flag: str, text: str) -> int:
 
 
 def _parse_overrides(pairs: list[str]) -> dict[str, str]:
-    overrides: dict[str, str] = {}
-    for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key.strip():
-            raise PalaceError(f"--set {pair!r}: expected KEY=VALUE, e.g. --set gamma=0.95")
-        overrides[key.strip()] = value.strip()
-    return overrides
+    return key_values(pairs, lambda pair: f"--set {pair!r}: expected KEY=VALUE, e.g. --set gamma=0.95")
 
 
 def _check_writable(run_dir: Path) -> None:

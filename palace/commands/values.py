@@ -2,7 +2,23 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from palace.errors import PalaceError
+
+
+def key_values(items: list[str], bad: Callable[[str], str], dashes: bool = False) -> dict[str, str]:
+    """KEY=VALUE items as a dict, keys and values stripped (with `dashes`, a - in a key reads as
+    _); an item that is not KEY=VALUE raises PalaceError(bad(item)). `palace demo`'s parameters
+    and `palace train --set` both read theirs here."""
+    values: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise PalaceError(bad(item))
+        key = key.strip()
+        values[key.replace("-", "_") if dashes else key] = value.strip()
+    return values
 
 
 def whole_number(flag: str, text: object, minimum: int) -> int:

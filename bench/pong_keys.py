@@ -52,7 +52,7 @@ def paddle_path(hold, events: list[float], seconds: float) -> list[int]:
                 game.hold.press(UP, now)
                 pending.pop(0)
             game.tick(now)
-            path.append(game.player_paddle_y())
+            path.append(int(game.env.unwrapped.ale.getRAM()[51]))  # our paddle: RAM byte 51
             now += 1 / 32
         return path
     finally:

@@ -23,7 +23,6 @@ from dqn.actions import MODEL_ACTION_NAMES, map_env2model
 
 NOOP, UP, DOWN = 0, 2, 3  # Pong's env actions (UP is "RIGHT", DOWN is "LEFT" in ALE's names)
 NATIVE_FPS = 60  # the Atari 2600 draws 60 frames a second
-PLAYER_Y_RAM = 51  # RAM byte with the right (our) paddle's vertical position; smaller is higher
 BUFFER_FILE = "my-pong-buffer.pth"
 # The saved buffer of the learner's own games keeps the newest this many transitions: each game
 # is appended, and past the capacity the oldest are overwritten (a circular buffer, as the
@@ -293,10 +292,6 @@ class PongSession:
         self._saved = self._stored
         self.saved_total = len(saved)
         return path
-
-    def player_paddle_y(self) -> int:
-        """Our paddle's height from the console's RAM (smaller = higher on screen)."""
-        return int(self.env.unwrapped.ale.getRAM()[PLAYER_Y_RAM])
 
     def close(self) -> None:
         self.env.close()

@@ -1,7 +1,6 @@
-"""Small Pong agent files for tests: untrained Nature CNNs in the two shapes a checkpoint can take.
-
-They are built in a second, not trained: the tests that use them check how an agent is loaded
-and fed (its pipeline, its actions), not how well it plays.
+"""Pong test helpers: small agent files (untrained Nature CNNs in the two shapes a checkpoint can
+take: the tests that use them check how an agent is loaded and fed, not how well it plays), and
+our paddle's height read from the console's RAM.
 """
 
 from __future__ import annotations
@@ -13,6 +12,13 @@ import torch
 from dqn.agent import AgentDQN
 from dqn.checkpoint import save_weights
 from dqn.config import get_preset
+
+PLAYER_Y_RAM = 51  # RAM byte with the right (our) paddle's vertical position; smaller is higher
+
+
+def paddle_y(session) -> int:
+    """Our paddle's height in a PongSession's game (smaller = higher on screen)."""
+    return int(session.env.unwrapped.ale.getRAM()[PLAYER_Y_RAM])
 
 
 def pong_agent_file(folder: Path, preset: str = "pong", seed: int = 0) -> Path:

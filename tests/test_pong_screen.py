@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pong_agents import paddle_y
 from textual.app import App
 from textual.widgets import Static
 
@@ -30,11 +31,11 @@ async def test_w_sends_up_and_moves_the_paddle_then_pause_stops_the_game():
     screen = PlayScreen(seed=0, no_agent=True)
     async with PongTestApp(screen).run_test(size=(100, 32)) as pilot:
         await wait_for(pilot, lambda: screen.last_tick is not None)
-        start = screen.session.player_paddle_y()
+        start = paddle_y(screen.session)
         for _ in range(8):
             await pilot.press("w")
             await pilot.pause(0.05)
-        await wait_for(pilot, lambda: screen.session.player_paddle_y() < start - 10)
+        await wait_for(pilot, lambda: paddle_y(screen.session) < start - 10)
         assert screen.session.actions_sent[UP] > 0
         await pilot.press("space")
         # A tick already under way may finish; after that the game must stand still.

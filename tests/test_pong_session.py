@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 import torch
+from pong_agents import paddle_y
 
 from dqn.replay import ReplayBuffer
 from palace.pong import DOWN, NOOP, UP, ActionHold, PongSession, load_pong_agent
@@ -61,7 +62,7 @@ def _paddle_path(events: list[float], seconds: float) -> list[int]:
                 game.hold.press(UP, now)
                 pending.pop(0)
             game.tick(now)
-            path.append(game.player_paddle_y())
+            path.append(paddle_y(game))
             now += 1 / 32
         return path
     finally:
@@ -96,14 +97,14 @@ def play(game: PongSession, action: int, ticks: int) -> None:
 
 def test_w_moves_our_paddle_up_and_s_moves_it_down(session):
     session.reset()
-    start = session.player_paddle_y()
+    start = paddle_y(session)
     play(session, UP, 20)
     assert session.last_action == UP
-    high = session.player_paddle_y()
+    high = paddle_y(session)
     assert high < start - 20  # smaller RAM y is higher on screen
     play(session, DOWN, 30)
     assert session.last_action == DOWN
-    assert session.player_paddle_y() > high + 40
+    assert paddle_y(session) > high + 40
 
 
 def test_no_key_sends_noop(session):

@@ -50,7 +50,15 @@ def test_the_rooms_have_demos():
 
 @pytest.mark.parametrize("demo", DEMOS, ids=lambda d: d.name)
 @pytest.mark.parametrize("size", [(80, 24), (100, 32)], ids=["80x24", "100x32"])
-async def test_every_table_header_and_row_is_on_screen(demo, size, results_by_demo):
+async def test_every_table_header_and_row_is_on_screen(demo, size, results_by_demo, tmp_path,
+                                                      monkeypatch):
+    if demo.name == "shipped_run":  # the shipped run's record, or a written one in a checkout
+        import palace.shipped  # that has none yet
+
+        if palace.shipped.shipped_summary() is None:
+            from pong_agents import write_run
+
+            monkeypatch.setattr(palace.shipped, "RUN_DIR", write_run(tmp_path / "pong-run"))
     if demo.ref not in results_by_demo:
         results_by_demo[demo.ref] = demo.run()
     results = results_by_demo[demo.ref]

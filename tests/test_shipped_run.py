@@ -6,34 +6,11 @@ the palace does with any run's record, trained or not."""
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import pytest
+from pong_agents import write_run
 from test_app_support import settle, write_palace
-
-from palace.runlog import EVAL_FIELDS, FIELDS
-
-
-def write_run(folder: Path, episodes: int = 60) -> Path:
-    """A run whose training return climbs from -21 by one point a game (+20 is reached at game
-    42), 2,000 steps a game and 10 s a game, with an evaluation every 20,000 steps."""
-    folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / "metrics.csv", "w", newline="", encoding="utf-8") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(FIELDS)
-        for game in range(1, episodes + 1):
-            reward = min(21, -22 + game)
-            writer.writerow([game, 2000 * game, 8000 * game, reward, 0.01, 0.01, 2000, 10.0 * game])
-    with open(folder / "eval.csv", "w", newline="", encoding="utf-8") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(EVAL_FIELDS)
-        for step in range(20_000, 2000 * episodes + 1, 20_000):
-            mean = min(20.0, -21.0 + step / 2000)
-            wins = 10 if mean > 0 else 0
-            writer.writerow([step, step // 2000, mean, 0.5, mean - 1, mean + 1, wins, 10 - wins,
-                             0.05, " ".join([str(int(mean))] * 10), 30.0, step / 200 + 5])
-    return folder
 
 
 def test_the_summary_finds_when_the_curves_pass_0_and_18(tmp_path):
@@ -151,7 +128,10 @@ async def test_w_on_a_card_with_the_watch_action_opens_the_agent_playing(tmp_pat
         await pilot.press("w")
         await pilot.pause()
         assert isinstance(app.screen, PlayScreen) and app.screen.mode == "watch"
-        assert not app.screen.no_agent  # the shipped agent, not a random policy
+        # the shipped agent, not a random policy (the screen falls back, and says so, only when
+        # this install has no shipped agent)
+        assert app.screen.checkpoint is None
+        assert not app.screen.no_agent or app.screen.fallback
         app.screen.workers.cancel_group(app.screen, "pong")
 
 

@@ -137,3 +137,13 @@ async def test_without_a_shipped_agent_the_screen_plays_on_and_says_so(tmp_path,
         assert screen.error is None and screen.no_agent and screen.session.agent is None
         status = str(screen.query_one("#status", Static).render())
         assert "random policy" in status and "no trained agent in this install" in status
+        title = str(screen.query_one("#pong-title", Static).render())
+        assert title == "Watching a random policy play"
+
+
+async def test_the_title_says_a_random_policy_plays_when_asked_for_one():
+    screen = PlayScreen(mode="watch", seed=0, no_agent=True)
+    async with PongTestApp(screen).run_test(size=(80, 24)) as pilot:
+        await wait_for(pilot, lambda: screen.last_tick is not None)
+        assert str(screen.query_one("#pong-title", Static).render()) == \
+            "Watching a random policy play"

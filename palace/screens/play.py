@@ -80,10 +80,9 @@ class PlayScreen(Screen):
         return mode is None or mode == self.mode
 
     def compose(self) -> ComposeResult:
-        title = "You: the green paddle, right" if self.mode == "play" else "Watching the agent play"
         with Horizontal(id="pong"):
             with Vertical(id="game"):
-                yield Static(title, id="pong-title")
+                yield Static(self._title(), id="pong-title")
                 yield FrameView(id="board")
                 # Steady: their per-frame text lays the screen out only when its height may change.
                 yield SteadyStatic("Loading Pong…", id="scoreline")
@@ -95,6 +94,12 @@ class PlayScreen(Screen):
                 yield SteadyStatic("", id="qvalues")
                 yield SteadyStatic("", id="status")
         yield Footer()
+
+    def _title(self) -> str:
+        """The line above the board: who plays it."""
+        if self.mode == "play":
+            return "You: the green paddle, right"
+        return "Watching a random policy play" if self.no_agent else "Watching the agent play"
 
     def on_mount(self) -> None:
         self.run_game()
@@ -147,6 +152,7 @@ class PlayScreen(Screen):
             self.fallback = True
             baseline = "a random policy plays" if self.mode == "watch" else \
                 "the Q-values are an untrained network's"
+            self.app.call_from_thread(self.query_one("#pong-title", Static).update, self._title())
             self.app.call_from_thread(self.notify, f"No trained agent in this install yet, so "
                                       f"{baseline} (docs/RESULTS.md says where its run stands).",
                                       title="Pong", severity="warning", timeout=8)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from rich.color import Color
@@ -26,6 +27,7 @@ UPPER_HALF = "▀"
 # the cache stays small; it is bounded anyway in case someone streams noise through it.
 _STYLE_CACHE: dict[int, Style] = {}
 _STYLE_CACHE_LIMIT = 65_536
+_FLAT_CACHE: dict[int, Style] = {}  # 0xRRGGBB → the Style of a one-colour cell (`flat_style`)
 
 
 def pair_style(pair: int) -> Style:
@@ -43,15 +45,36 @@ def pair_style(pair: int) -> Style:
     return style
 
 
-def as_rgb(pixels: np.ndarray) -> np.ndarray:
-    """An (H, W, 3) uint8 view of an (H, W) gray or (H, W, 3) RGB uint8 array."""
+def check_pixels(pixels: np.ndarray) -> None:
+    """Raises ValueError unless `pixels` is an (H, W) gray or (H, W, 3) RGB uint8 array."""
     if pixels.dtype != np.uint8:
         raise ValueError(f"half-block images need uint8 pixels, got {pixels.dtype}")
+    if not (pixels.ndim == 2 or (pixels.ndim == 3 and pixels.shape[2] == 3)):
+        raise ValueError(f"half-block images need an (H, W) or (H, W, 3) array, got {pixels.shape}")
+
+
+def flat_style(colour: int) -> Style:
+    """The Style of a cell whose two pixels are one colour (0xRRGGBB): a space on that background.
+
+    It draws the same as `▀` in that colour on that colour, in a third of the text's bytes and
+    with half the escape sequence (no foreground), which is what a browser page receives.
+    """
+    style = _FLAT_CACHE.get(colour)
+    if style is None:
+        style = Style.from_color(None, Color.from_rgb(colour >> 16, (colour >> 8) & 0xFF,
+                                                      colour & 0xFF))
+        if len(_FLAT_CACHE) >= _STYLE_CACHE_LIMIT:
+            _FLAT_CACHE.clear()
+        _FLAT_CACHE[colour] = style
+    return style
+
+
+def as_rgb(pixels: np.ndarray) -> np.ndarray:
+    """An (H, W, 3) uint8 view of an (H, W) gray or (H, W, 3) RGB uint8 array."""
+    check_pixels(pixels)
     if pixels.ndim == 2:
         return np.repeat(pixels[:, :, None], 3, axis=2)
-    if pixels.ndim == 3 and pixels.shape[2] == 3:
-        return pixels
-    raise ValueError(f"half-block images need an (H, W) or (H, W, 3) array, got {pixels.shape}")
+    return pixels
 
 
 def fit_cells(
@@ -76,9 +99,18 @@ def scale_nearest(pixels: np.ndarray, out_height: int, out_width: int) -> np.nda
     height, width = pixels.shape[:2]
     if (out_height, out_width) == (height, width):
         return pixels
+    row_index, col_index = _nearest_index(height, width, out_height, out_width)
+    return pixels[row_index, col_index]
+
+
+@lru_cache(maxsize=64)
+def _nearest_index(height: int, width: int, out_height: int, out_width: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The source rows (a column vector) and columns (a row vector) of a nearest resize: the
+    same few sizes come back every frame, so they are computed once."""
     row_index = (np.arange(out_height) * height) // out_height
     col_index = (np.arange(out_width) * width) // out_width
-    return pixels[row_index[:, None], col_index[None, :]]
+    return row_index[:, None], col_index[None, :]
 
 
 def pack_pairs(pixels: np.ndarray) -> np.ndarray:
@@ -86,15 +118,24 @@ def pack_pairs(pixels: np.ndarray) -> np.ndarray:
 
     An odd last row gets a black lower half.
     """
-    rgb = as_rgb(pixels).astype(np.int64)
-    packed = (rgb[:, :, 0] << 16) | (rgb[:, :, 1] << 8) | rgb[:, :, 2]
+    check_pixels(pixels)
+    if pixels.ndim == 2:  # gray: the same byte in red, green and blue
+        packed = pixels.astype(np.int64) * 0x010101
+    else:
+        rgb = pixels.astype(np.int64)
+        packed = (rgb[:, :, 0] << 16) | (rgb[:, :, 1] << 8) | rgb[:, :, 2]
     if packed.shape[0] % 2:
         packed = np.vstack([packed, np.zeros((1, packed.shape[1]), dtype=np.int64)])
     return (packed[0::2] << 24) | packed[1::2]
 
 
-def pairs_to_rows(pairs: np.ndarray) -> list[list[Segment]]:
-    """Packed colour pairs (rows, cols) → one list of Segments per cell row, equal runs merged."""
+def pairs_to_rows(pairs: np.ndarray, flat_as_spaces: bool = False) -> list[list[Segment]]:
+    """Packed colour pairs (rows, cols) → one list of Segments per cell row, equal runs merged.
+
+    With `flat_as_spaces`, a run whose upper and lower pixels are one colour is spaces on that
+    background (`flat_style`): the same picture on a screen, about half the bytes for a game
+    frame (mostly flat court). Without it every cell is `▀`, as plain-text output expects.
+    """
     n_rows, n_cols = pairs.shape
     if n_rows == 0 or n_cols == 0:
         return [[] for _ in range(n_rows)]
@@ -109,9 +150,18 @@ def pairs_to_rows(pairs: np.ndarray) -> list[list[Segment]]:
     run_rows = (flat_starts // n_cols).tolist()
     rows: list[list[Segment]] = [[] for _ in range(n_rows)]
     cache_get = _STYLE_CACHE.get
+    if not flat_as_spaces:
+        for row, pair, length in zip(run_rows, run_pairs, run_lengths, strict=True):
+            style = cache_get(pair) or pair_style(pair)
+            rows[row].append(Segment(UPPER_HALF * length, style))
+        return rows
+    flat_get = _FLAT_CACHE.get
     for row, pair, length in zip(run_rows, run_pairs, run_lengths, strict=True):
-        style = cache_get(pair) or pair_style(pair)
-        rows[row].append(Segment(UPPER_HALF * length, style))
+        lower = pair & 0xFFFFFF
+        if pair >> 24 == lower:
+            rows[row].append(Segment(" " * length, flat_get(lower) or flat_style(lower)))
+        else:
+            rows[row].append(Segment(UPPER_HALF * length, cache_get(pair) or pair_style(pair)))
     return rows
 
 

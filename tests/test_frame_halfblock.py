@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from rich.color import Color
+from rich.color import Color, ColorSystem
 from rich.console import Console
 
 from palace import halfblock
@@ -43,6 +43,25 @@ def test_equal_colour_pairs_merge_into_one_run_per_row():
     assert rows[1][0].text == "▀" * 6
     # runs never continue across a row boundary, even with the same colours
     assert sum(len(s.text) for r in rows for s in r) == 12
+
+
+def test_flat_runs_can_be_spaces_on_their_colour_in_fewer_bytes():
+    pixels = np.zeros((4, 40, 3), dtype=np.uint8)
+    pixels[:, :] = (144, 72, 17)  # a flat court...
+    pixels[0, 2:4] = (236, 236, 236)  # ...with a ball in the upper half of cells 2-3
+    pairs = halfblock.pack_pairs(pixels)
+    plain, spaced = halfblock.pairs_to_rows(pairs), halfblock.pairs_to_rows(pairs, True)
+    assert [s.text for s in spaced[0]] == ["  ", "▀▀", " " * 36]
+    assert [s.text for s in spaced[1]] == [" " * 40]
+    # the ball's cells keep both colours; a flat cell is its colour as background only
+    assert spaced[0][1].style == plain[0][1].style
+    assert _rgb(plain[0][1].style) == ((236, 236, 236), (144, 72, 17))
+    assert spaced[0][0].style.color is None
+    assert tuple(spaced[0][0].style.bgcolor.get_truecolor()) == (144, 72, 17)
+    # what a terminal (or a browser page) receives for the frame: clearly fewer bytes
+    sent = [sum(len(s.style.render(s.text, color_system=ColorSystem.TRUECOLOR).encode())
+                for row in rows for s in row) for rows in (plain, spaced)]
+    assert sent[1] < 0.6 * sent[0]
 
 
 def test_odd_height_pads_the_last_lower_half_black():

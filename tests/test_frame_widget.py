@@ -19,12 +19,21 @@ class FrameApp(App):
 
 
 def _line_colours(view: FrameView, y: int) -> list[tuple]:
+    """(text, upper pixel's colour) of each run of picture cells: `▀` in the upper colour on the
+    lower one, or spaces on one colour where both pixels are that colour."""
     strip = view.render_line(y)
-    return [
-        (seg.text, seg.style.color and tuple(seg.style.color.get_truecolor()))
-        for seg in strip
-        if seg.text.strip()
-    ]
+    cols, _rows, left, _top = view._layout
+    out, x = [], 0
+    for seg in strip:
+        if left <= x < left + cols:
+            colour = seg.style.color if seg.text.strip() else seg.style.bgcolor
+            out.append((seg.text, colour and tuple(colour.get_truecolor())))
+        x += seg.cell_length
+    return out
+
+
+def _picture_cells(view: FrameView, y: int) -> int:
+    return sum(len(text) for text, _ in _line_colours(view, y))
 
 
 async def test_picture_is_scaled_to_fit_and_centred():
@@ -37,10 +46,11 @@ async def test_picture_is_scaled_to_fit_and_centred():
         cols, rows = view.image_cells
         assert (cols, rows) == (48, 24)  # 84×84 dots fit 24 rows (48 dots) tall, square
         assert view.render_line(0).cell_length == 80
-        text = view.render_line(0).text
-        assert text.index("▀") == (80 - 48) // 2 and text.count("▀") == 48
-        assert _line_colours(view, 0)[0][1] == (255, 255, 255)
-        assert _line_colours(view, 23)[0][1] == (0, 0, 0)
+        assert view._layout[2] == (80 - 48) // 2 and _picture_cells(view, 0) == 48
+        assert _line_colours(view, 0) == [(" " * 48, (255, 255, 255))]  # one flat run
+        assert _line_colours(view, 23) == [(" " * 48, (0, 0, 0))]
+        margin = view.render_line(0)._segments[0]
+        assert margin.text == " " * 16 and margin.style.bgcolor.get_truecolor() != (255, 255, 255)
 
 
 async def test_update_repaints_only_changed_rows():
@@ -91,7 +101,7 @@ async def test_a_view_mounted_into_a_running_screen_draws_its_picture():
         late.styles.height = 4
         await app.screen.mount(late)
         await pilot.pause()
-        assert late.render_line(0).text.count("▀") == 8
+        assert _line_colours(late, 0) == [(" " * 8, (200, 200, 200))]
         assert late.image_cells == (8, 4)
 
 

@@ -2,7 +2,10 @@
 
 The picture is rescaled (nearest) to fit the widget, keeping its shape, and centred. `update()`
 compares the new frame with the last one cell row by cell row and repaints only the rows that
-changed, so a game frame where only the paddles and the ball moved costs a few rows.
+changed, so a game frame where only the paddles and the ball moved costs a few rows; the
+changed rows go to Textual in one refresh. Cells whose two pixels are one colour are spaces on
+that colour (`halfblock.pairs_to_rows(flat_as_spaces=True)`): the same picture in about half
+the bytes a terminal, or a browser page under `palace serve`, receives per frame.
 
 Call `update()` on the app's thread (from a worker, use `app.call_from_thread(view.update, px)`).
 """
@@ -55,7 +58,7 @@ class FrameView(Widget):
         self.frames_drawn = 0
         self.rows_repainted = 0  # cell rows repainted by the last update (for tests and bench)
         if pixels is not None:
-            halfblock.as_rgb(pixels)  # fail at construction, not at paint time
+            halfblock.check_pixels(pixels)  # fail at construction, not at paint time
             self._pixels = pixels
 
     @property
@@ -65,7 +68,7 @@ class FrameView(Widget):
 
     def update(self, pixels: np.ndarray) -> None:
         """Show a new frame; only cell rows that differ from the last frame are repainted."""
-        halfblock.as_rgb(pixels)
+        halfblock.check_pixels(pixels)
         self._pixels = pixels
         self._redraw(full=False)
 
@@ -107,7 +110,7 @@ class FrameView(Widget):
             self._rows = [Strip.blank(0)] * rows
             self._lines.clear()
         if len(changed):
-            new_rows = halfblock.pairs_to_rows(pairs[changed])
+            new_rows = halfblock.pairs_to_rows(pairs[changed], flat_as_spaces=True)
             for row, segments in zip(changed.tolist(), new_rows, strict=True):
                 self._rows[row] = Strip(segments, cols)
                 self._lines.pop(row, None)
@@ -118,17 +121,18 @@ class FrameView(Widget):
             return
         if full:
             self.refresh()
-        else:
+        elif len(changed):
+            # One refresh for all the changed rows: each call has its own cost in Textual.
             left, top = layout[2], layout[3]
-            for row in changed.tolist():
-                self.refresh(Region(left, top + row, cols, 1))
+            self.refresh(*[Region(left, top + row, cols, 1) for row in changed.tolist()])
 
     def render_line(self, y: int) -> Strip:
-        if self._drawn_for != self.size:
+        size = self.size  # a lookup through the screen: once per line, not twice
+        if self._drawn_for != size:
             # Sized after the last update (e.g. mounted into a laid-out screen): redo the layout
             # now; the compositor is already painting every line, so no refresh is needed.
             self._redraw(full=True, repaint=False)
-        width = self.size.width
+        width = size.width
         cols, rows, left, top = self._layout
         if self._blank_style is None:
             self._blank_style = self.rich_style

@@ -36,10 +36,14 @@ def export_json(conn: sqlite3.Connection, path: str | os.PathLike[str]) -> tuple
         f"SELECT {', '.join(_STATE_COLUMNS)} FROM prompt_state ORDER BY prompt_id")]
     reviews = [dict(zip(_REVIEW_COLUMNS, row, strict=True)) for row in conn.execute(
         f"SELECT {', '.join(_REVIEW_COLUMNS)} FROM reviews ORDER BY reviewed_at, id")]
-    settings = dict(conn.execute("SELECT key, value FROM settings").fetchall())
+    settings = {key: value for key, value in conn.execute("SELECT key, value FROM settings")
+                if key not in LOCAL_SETTINGS}
+    from palace.workshop import transfer as workshop
+
     document = {"format": FORMAT, "version": FORMAT_VERSION,
                 "exported_at": sched.to_text(sched.now_utc()),
-                "settings": settings, "prompt_states": states, "reviews": reviews}
+                "settings": settings, "prompt_states": states, "reviews": reviews,
+                workshop.KEY: workshop.export_rows(conn)}
     _atomic_write(Path(path), json.dumps(document, indent=1, ensure_ascii=False).encode())
     return len(states), len(reviews)
 
@@ -50,6 +54,8 @@ class ImportResult:
     reviews_known: int
     states_updated: int
     unknown_ids: tuple[str, ...] = ()
+    exercises_updated: int = 0  # workshop progress rows added or merged
+    unknown_exercises: tuple[str, ...] = ()
 
 
 # Bounds of what an import may bring: each refused value is named with its place in the file.
@@ -58,6 +64,9 @@ MAX_TEXT = 20_000  # an answer or a stored state, in characters
 MAX_ID = 200
 EARLIEST, LATEST = "2000-01-01T00:00:00.000000Z", "2200-01-01T00:00:00.000000Z"
 SETTINGS = {"new_limit": (int, 0, 1000), "desired_retention": (float, 0.7, 0.99)}
+# Bookkeeping of one data folder (where its old exercises/progress.json was copied from): not
+# exported, and skipped when an export made before this rule carries it.
+LOCAL_SETTINGS = {"workshop_progress_json_imported"}
 
 
 def _check(where: str, value: Any, kind: type | tuple[type, ...], optional: bool = False) -> Any:
@@ -144,6 +153,8 @@ def _settings(name: str, raw: Any) -> list[tuple[str, str]]:
     settings = []
     for key, value in raw.items():
         where = f"{name}: settings.{key}"
+        if key in LOCAL_SETTINGS:
+            continue
         if key not in SETTINGS:
             raise PalaceError(f"{where}: unknown setting (known: {', '.join(SETTINGS)})")
         kind, low, high = SETTINGS[key]
@@ -199,12 +210,15 @@ def _validated(path: Path, document: Any) -> tuple[list[tuple], list[tuple], lis
 
 
 def import_json(conn: sqlite3.Connection, path: str | os.PathLike[str],
-                known_ids: Collection[str] | None = None) -> ImportResult:
+                known_ids: Collection[str] | None = None,
+                known_exercises: Collection[str] | None = None) -> ImportResult:
     """Merge a backup into the database: reviews already there are not added twice, and a
     prompt's state is taken from the backup only where the backup saw it more recently.
     All or nothing: a bad file changes nothing. Every value is checked first (types, ranges,
-    dates, finite numbers, settings); prompt ids not in `known_ids` are kept (a prompt
-    removed from the content keeps its history) and named in the result's `unknown_ids`."""
+    dates, finite numbers, settings, Workshop progress); prompt ids not in `known_ids` are kept
+    (a prompt removed from the content keeps its history) and named in the result's
+    `unknown_ids`, and exercise ids not in `known_exercises` in `unknown_exercises`; Workshop
+    progress merges as palace/workshop/transfer.py says."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -220,8 +234,13 @@ def import_json(conn: sqlite3.Connection, path: str | os.PathLike[str],
         raise PalaceError(f"{path}: not a review export ({' '.join(str(exc).split())[:80]})") \
             from None
     states, reviews, settings = _validated(path, document)
+    from palace.workshop import transfer as workshop
+
+    exercises = workshop.validated_rows(str(path), document.get(workshop.KEY))
     ids = {row[0] for row in states} | {row[0] for row in reviews}
     unknown = sorted(ids - set(known_ids)) if known_ids is not None else []
+    unknown_exercises = sorted({row[0] for row in exercises} - set(known_exercises)) \
+        if known_exercises is not None else []
     with transaction(conn):
         before = conn.total_changes
         conn.executemany(f"INSERT OR IGNORE INTO reviews ({', '.join(_REVIEW_COLUMNS)}) "
@@ -240,7 +259,9 @@ def import_json(conn: sqlite3.Connection, path: str | os.PathLike[str],
             states)
         updated = conn.total_changes - before
         conn.executemany("INSERT OR IGNORE INTO settings (key, value) VALUES (?, ?)", settings)
-    return ImportResult(added, len(reviews) - added, updated, tuple(unknown))
+        merged = workshop.merge_rows(conn, exercises)
+    return ImportResult(added, len(reviews) - added, updated, tuple(unknown), merged,
+                        tuple(unknown_exercises))
 
 
 # ---------------------------------------------------------------- Anki

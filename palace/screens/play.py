@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from functools import lru_cache
 from typing import Any
 
 from textual import work
@@ -66,6 +67,9 @@ class PlayScreen(Screen):
         self.error: str | None = None
         self.last_tick: Any = None
         self._draw_times: deque[float] = deque(maxlen=90)
+        # The fps figure on the scoreline, recomputed twice a second: a figure that changed every
+        # frame made the scoreline's text (and its repaint) new in every frame.
+        self._fps_shown, self._fps_at = 0.0, 0.0
         # Seconds spent per stage over all drawn frames (for bench/pong_fps.py).
         self.stage_seconds: dict[str, float] = {"emulation": 0.0, "preprocessing": 0.0,
                                                  "q_values": 0.0, "drawing": 0.0}
@@ -91,7 +95,9 @@ class PlayScreen(Screen):
                 with Grid(id="stack"):
                     for i in range(4):
                         yield FrameView(id=f"frame{i}", classes="stack-frame")
-                yield SteadyStatic("", id="qvalues")
+                # Q-values at most 10 times a second (the latest always shown): new text in
+                # every frame cost a repaint per frame and is too fast to read.
+                yield SteadyStatic("", id="qvalues", min_interval=0.1)
                 yield SteadyStatic("", id="status")
         yield Footer()
 
@@ -182,9 +188,13 @@ class PlayScreen(Screen):
         self.query_one("#board", FrameView).update(tick.frame)
         for i in range(4):
             view = self.query_one(f"#frame{i}", FrameView)
-            view.update(pooled_for(tick.state[i], view.size.width, view.size.height))
+            size = view.size  # a lookup through the screen: once, not twice
+            view.update(pooled_for(tick.state[i], size.width, size.height))
         computer, you = tick.score
-        fps = self.fps
+        now = time.monotonic()
+        if now - self._fps_at >= 0.5:
+            self._fps_shown, self._fps_at = self.fps, now
+        fps = self._fps_shown
         player = "You" if self.mode == "play" else "Agent"
         line = f"Computer {computer}  –  {player} {you}    {fps:4.1f} fps    speed ×{self.speed:g}"
         if tick.game_over:
@@ -314,10 +324,17 @@ def pooled_for(frame: Any, cols: int, rows: int) -> Any:
     side = min(cols, 2 * rows)  # a square picture: one cell is 1×2 pixels
     if side <= 0 or side >= min(height, width):
         return frame
-    out_h, out_w = side - side % 2, side
-    row_edges = np.linspace(0, height, out_h + 1).astype(int)[:-1]
-    col_edges = np.linspace(0, width, out_w + 1).astype(int)[:-1]
+    row_edges, col_edges = _pool_edges(height, width, side - side % 2, side)
     return np.maximum.reduceat(np.maximum.reduceat(frame, row_edges, axis=0), col_edges, axis=1)
+
+
+@lru_cache(maxsize=16)
+def _pool_edges(height: int, width: int, out_h: int, out_w: int) -> tuple[Any, Any]:
+    """Where each block of `pooled_for` starts, per axis: the same sizes every frame, so once."""
+    import numpy as np
+
+    return (np.linspace(0, height, out_h + 1).astype(int)[:-1],
+            np.linspace(0, width, out_w + 1).astype(int)[:-1])
 
 
 def _action_label(action: int) -> str:

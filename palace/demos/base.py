@@ -17,12 +17,10 @@ them, and raises `DemoParamError` with a one-line message naming the parameter a
 
 from __future__ import annotations
 
-import contextlib
 import importlib
 import inspect
-import threading
 import typing
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -110,29 +108,6 @@ class Demo:
 
 
 _REGISTRY: dict[str, Demo] = {}
-
-# One lock for every demo: torch's thread count is process-wide, and the rooms' shared objects
-# (an emulator, a cached agent) must not be used by two worker threads at once. Re-entrant, so
-# a helper that takes it may run inside a demo that already holds it.
-DEMO_LOCK = threading.RLock()
-
-
-@contextlib.contextmanager
-def one_torch_thread() -> Iterator[None]:
-    """Run the body under DEMO_LOCK with torch on one thread, then restore the thread count.
-
-    Demo tensors are small: on a busy 2-core machine torch's second thread made a 210×160
-    channel mean ~50× slower (~45 ms against ~0.6 ms on one thread, measured under load).
-    """
-    import torch
-
-    with DEMO_LOCK:
-        previous = torch.get_num_threads()
-        torch.set_num_threads(1)
-        try:
-            yield
-        finally:
-            torch.set_num_threads(previous)
 
 
 def demo(title: str) -> Callable[[Callable[..., list]], Callable[..., list]]:

@@ -12,57 +12,16 @@ from typing import Annotated, Any
 
 from palace.demos.base import Choice, Range, demo
 from palace.demos.blocks import Block, Table, Text
-from palace.demos.drawing_table import one_torch_thread, wrapper
+from palace.demos.lab import (
+    old_network,
+    one_torch_thread,
+    pool_agent,
+    seeded_network,
+    state_batch,
+    weight_gap,
+)
 
-POOL_SIZE = 48  # transitions in the shared pool (48 agent steps ≈ 1,000 emulator frames)
 ACTION_NAMES = ("NOOP", "DOWN", "UP")
-
-_pool: list[tuple[Any, int, float, Any, bool]] | None = None
-
-
-def transition_pool() -> list[tuple[Any, int, float, Any, bool]]:
-    """(state, env action, reward, next_state, done) from real Pong play, made once.
-
-    Call under `one_torch_thread()` (it plays the shared emulator).
-    """
-    global _pool
-    if _pool is None:
-        import random
-
-        from dqn.actions import MODEL_ACTIONS
-
-        picker = random.Random(7)  # a fixed little game: the pool is the same in every session
-        prep = wrapper()
-        state, _ = prep.reset()
-        pool = []
-        for _ in range(POOL_SIZE):
-            action = picker.choice(MODEL_ACTIONS)
-            next_state, reward, terminated, truncated, _ = prep.step(action)
-            pool.append((state, action, reward, next_state, terminated or truncated))
-            state = next_state
-        _pool = pool
-    return _pool
-
-
-def state_batch(batch: int, seed: int) -> Any:
-    """`batch` distinct pool states, [batch, 4, 84, 84] float in [0, 1], as the network wants them."""
-    import torch
-
-    pool = transition_pool()
-    picks = torch.randperm(len(pool), generator=torch.Generator().manual_seed(seed))[:batch]
-    states = torch.stack([pool[int(i)][0] for i in picks])  # uint8 [B, 4, 84, 84]
-    return states.float().div_(255.0)
-
-
-def seeded_network(seed: int, actions: int = 3) -> Any:
-    import torch
-
-    from dqn.network import Network
-
-    with torch.random.fork_rng():
-        torch.manual_seed(seed)
-        return Network(input_size=4, actions=actions)
-
 
 def _shape(t: Any) -> str:
     return "[" + ", ".join(str(d) for d in t.shape) + "]"
@@ -102,19 +61,6 @@ def _layer_rows(model: Any, x: Any) -> tuple[list[list[Any]], int, int]:
         for h in handles:
             h.remove()
     return rows, totals["params"], totals["macs"]
-
-
-def old_network(device: str) -> Any:
-    """The article's first attempt (128·7×7, 64·5×5, 32·3×3, all stride 1), for comparison."""
-    import torch
-    from torch import nn
-
-    # Built directly on `device`: on "meta" no weight memory is ever allocated (its dense layer
-    # alone would take 340 MB). 84 → 78 → 74 → 72 with stride 1, so the flatten gives 32·72·72.
-    with torch.device(device):
-        return nn.Sequential(nn.Conv2d(4, 128, 7), nn.ReLU(), nn.Conv2d(128, 64, 5), nn.ReLU(),
-                             nn.Conv2d(64, 32, 3), nn.ReLU(), nn.Flatten(),
-                             nn.Linear(32 * 72 * 72, 512), nn.ReLU(), nn.Linear(512, 3))
 
 
 def static_layer_rows(model: Any, batch: int) -> tuple[list[list[Any]], int, int]:
@@ -292,45 +238,6 @@ def relu_and_raw_q(
     ]
 
 
-def fresh_agent(learning_rate: float, batch: int, seed: int) -> tuple[Any, Any]:
-    """A real AgentDQN of the seed preset and a ReplayBuffer holding the real transition pool.
-
-    Call under `one_torch_thread()`.
-    """
-    import torch
-
-    from dqn.actions import map_env2model
-    from dqn.agent import AgentDQN
-    from dqn.config import get_preset
-    from dqn.replay import Experience, ReplayBuffer
-
-    config = get_preset("seed").with_overrides({"learning_rate": str(learning_rate), "seed": str(seed)})
-    with torch.random.fork_rng():
-        torch.manual_seed(seed)
-        agent = AgentDQN(config, (4, 84, 84), 3, device="cpu")
-    buffer = ReplayBuffer(POOL_SIZE, (4, 84, 84), batch, "cpu", map_env2model, seed=seed)
-    for transition in transition_pool():
-        buffer.store(Experience(*transition))
-    return agent, buffer
-
-
-def weight_gap(agent: Any) -> float:
-    """The largest absolute difference between any q_online weight and its q_target twin."""
-    import torch
-
-    with torch.no_grad():
-        return max(float((a - b).abs().max())
-                   for a, b in zip(agent.q_online.parameters(), agent.q_target.parameters(), strict=True))
-
-
-def first_step_gap(learning_rate: float, batch: int = 16, seed: int = 0) -> float:
-    """How far one real `_train_q_online` step moves q_online away from q_target."""
-    with one_torch_thread():
-        agent, buffer = fresh_agent(learning_rate, batch, seed)
-        agent._train_q_online(buffer)
-        return weight_gap(agent)
-
-
 @demo("Twin networks: equal after load_state_dict, apart after one step")
 def twin_networks(
     learning_rate: Annotated[float, Range(1e-6, 1e-2)] = 0.00025,
@@ -341,7 +248,7 @@ def twin_networks(
     import torch
 
     with one_torch_thread():
-        agent, buffer = fresh_agent(learning_rate, batch, seed)
+        agent, buffer = pool_agent(learning_rate, batch, seed)
         probe = state_batch(1, seed)
 
         def q_of(net: Any) -> str:

@@ -2,56 +2,27 @@
 
 Every demo plays the real ALE emulator (PongNoFrameskip-v4) and calls the real
 `dqn.preprocessing.PreprocessingWrapper` methods. The emulator is created once and shared
-(behind a lock, since the TUI runs demos in worker threads); torch and gymnasium are imported
-only when a demo first runs, so importing this module stays cheap.
+(`palace.demos.lab.pong_env`, behind a lock, since the TUI runs demos in worker threads);
+torch and gymnasium are imported only when a demo first runs, so importing this module stays
+cheap.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import Annotated
 
 import numpy as np
 
-from palace.demos.base import Choice, Range, demo, one_torch_thread
+from palace.demos.base import Choice, Range, demo
 from palace.demos.blocks import Block, Image, Series, Table, Text
+from palace.demos.lab import one_torch_thread, pong_env, wrapper
 
-if TYPE_CHECKING:
-    import gymnasium
-
-ENV_ID = "PongNoFrameskip-v4"
 # Pong's playfield lies between the white top and bottom borders; the ball is the only white
 # (236, 236, 236) thing inside it, 2 pixels wide and 4 tall.
 PLAYFIELD_ROWS = (34, 194)
 BALL_RGB = (236, 236, 236)
 # The ball is served about 60 emulator frames after a reset; before that the court is empty.
 FIRST_BALL_FRAME = 60
-
-_raw_env: gymnasium.Env | None = None
-
-
-def pong_env() -> gymnasium.Env:
-    """The shared raw Pong emulator (no wrapper), created on first use. Use it under `one_torch_thread()`."""
-    global _raw_env
-    if _raw_env is None:
-        import gymnasium
-
-        from dqn.envs import register_ale
-
-        register_ale()  # also silences ALE's banner, which would scribble over the TUI
-        _raw_env = gymnasium.make(ENV_ID)
-        # Seed once: a seeded reset reloads the ROM (~0.2 s). PongNoFrameskip-v4 has no sticky
-        # actions, so every later plain reset() replays exactly the same game.
-        _raw_env.reset(seed=0)
-    return _raw_env
-
-
-
-
-def wrapper(skip: int = 4, interpolation_mode: str = "nearest") -> Any:
-    """A fresh PreprocessingWrapper (the article's pipeline) around the shared emulator."""
-    from dqn.preprocessing import PreprocessingWrapper
-
-    return PreprocessingWrapper(pong_env(), skip=skip, interpolation_mode=interpolation_mode)
 
 
 def ball_position(frame: np.ndarray) -> tuple[float, float] | None:

@@ -17,8 +17,16 @@ from typing import Annotated, Any
 
 import numpy as np
 
-from palace.demos.base import DEMO_LOCK, Choice, DemoParamError, Range, demo, one_torch_thread
+from palace.demos.base import Choice, DemoParamError, Range, demo
 from palace.demos.blocks import Block, Image, Series, Table, Text
+from palace.demos.lab import (
+    one_torch_thread,
+    real_transition,
+    rewarding_shares,
+    seed_config,
+    seed_pong_env,
+    slot_bytes,
+)
 
 MODEL_ACTION_CHOICES = ("NOOP", "DOWN", "UP")
 
@@ -26,21 +34,6 @@ MODEL_ACTION_CHOICES = ("NOOP", "DOWN", "UP")
 
 
 # ---------------------------------------------------------------- shared, built once
-
-
-@functools.cache
-def seed_config() -> Any:
-    """The article's preset, on the CPU (demos never need a GPU)."""
-    from dqn.config import get_preset
-
-    return get_preset("seed").with_overrides({"device": "cpu"})
-
-
-@functools.cache
-def _pong_env() -> Any:
-    from dqn.envs import make_env
-
-    return make_env(seed_config())  # make_env keeps ALE's banner off the TUI
 
 
 @functools.cache
@@ -59,7 +52,7 @@ def shared_agent() -> Any:
 def shared_pong_state() -> Any:
     """A real Pong state (uint8 [4, 84, 84]) a little into a seeded game, ball in play."""
     with one_torch_thread():  # the wrapper's small torch ops crawl on 2 busy threads
-        env = _pong_env()
+        env = seed_pong_env()
         state, _ = env.reset(seed=0)
         for _ in range(20):  # 20 agent steps = 400 emulator frames: the ball has been served
             state, *_ = env.step(0)
@@ -98,104 +91,6 @@ def count_actions(epsilon: float, draws: int, seed: int) -> dict[str, Any]:
     return {"random": sum(random_by_action.values()), "greedy": sum(greedy_by_action.values()),
             "random_by_action": random_by_action, "greedy_by_action": greedy_by_action,
             "by_action": by_action, "q_values": q_values}
-
-
-def slot_bytes(frames: int, side: int, state_dtype: str) -> dict[str, int]:
-    """Bytes per slot of each field of a real ReplayBuffer (measured on a 2-slot buffer)."""
-    import torch
-
-    from dqn.replay import ReplayBuffer
-
-    dtype = {"uint8": torch.uint8, "float32": torch.float32}[state_dtype]
-    buffer = ReplayBuffer(2, (frames, side, side), 1, state_dtype=dtype, seed=0)
-    fields = ("states", "actions", "rewards", "next_states", "done")
-    return {name: getattr(buffer, name)[0].nbytes for name in fields}
-
-
-@functools.lru_cache(maxsize=32)
-def real_transition(seed: int, model_action: int) -> Any:
-    """One real Pong transition through the seed preset's pipeline, as an Experience.
-
-    Cached per (seed, action): a seeded reset reloads the ROM, the slowest part of the demo.
-    """
-    from dqn.actions import map_model_action
-    from dqn.replay import Experience
-
-    with one_torch_thread():
-        env = _pong_env()
-        state, _ = env.reset(seed=seed)
-        for _ in range(5):  # 100 emulator frames: the ball has been served, play is on
-            state, *_ = env.step(0)
-        action = map_model_action(model_action)
-        next_state, reward, terminated, truncated, _ = env.step(action)
-        return Experience(state.clone(), action, float(reward), next_state.clone(),
-                          bool(terminated or truncated))
-
-
-def rewarding_shares(stream_length: int, win_rate: float, loss_rate: float, batch_size: int,
-                     batches: int, seed: int) -> dict[str, Any]:
-    """Store one synthetic Pong-like reward stream in both buffers; share of wins when sampled."""
-    import torch
-
-    from dqn.replay import BinaryReplayBuffer, Experience, ReplayBuffer
-
-    rng = np.random.default_rng(seed)
-    draws = rng.random(stream_length)
-    rewards = np.where(draws < win_rate, 1.0, np.where(draws < win_rate + loss_rate, -1.0, 0.0))
-    if not (rewards > 0).any():
-        rewards[stream_length // 2] = 1.0  # the binary buffer needs at least one win to sample
-    wins = int((rewards > 0).sum())
-    # Tiny states (each holds its step number): this demo is about rewards, not pixels.
-    plain = ReplayBuffer(stream_length, (1,), batch_size, state_dtype=torch.float32, seed=seed)
-    binary = BinaryReplayBuffer(2 * stream_length, (1,), batch_size, state_dtype=torch.float32,
-                                seed=seed)
-    states = torch.arange(stream_length + 1, dtype=torch.float32).unsqueeze(1)
-    for step, reward in enumerate(rewards.tolist()):
-        experience = Experience(states[step], 0, reward, states[step + 1], False)
-        plain.store(experience)
-        binary.store(experience)
-    half = binary.win_replay_buffer.batch_size
-    if len(binary.win_replay_buffer) < half:
-        raise DemoParamError(f"win_rate = {win_rate:g}: only {wins} rewarding transitions in "
-                             f"{stream_length:,}, the win side needs {half} for half a batch; "
-                             "raise win_rate or stream_length")
-    plain_share, binary_share = [], []
-    for _ in range(batches):
-        plain_share.append(float((plain.sample_batch()[2] > 0).float().mean()))
-        binary_share.append(float((binary.sample_batch()[2] > 0).float().mean()))
-    return {"natural": wins / stream_length, "wins": wins, "losses": int((rewards < 0).sum()),
-            "plain": float(np.mean(plain_share)), "binary": float(np.mean(binary_share)),
-            "plain_per_batch": plain_share, "binary_per_batch": binary_share,
-            "win_side": len(binary.win_replay_buffer), "other_side": len(binary.other_replay_buffer)}
-
-
-@functools.cache
-def _cartpole() -> tuple[Any, Any]:
-    import torch
-
-    from dqn.agent import AgentDQN
-    from dqn.config import get_preset
-    from dqn.envs import make_env
-
-    config = get_preset("cartpole").with_overrides({"device": "cpu"})
-    env = make_env(config)
-    with torch.random.fork_rng(), one_torch_thread():
-        torch.manual_seed(0)
-        agent = AgentDQN.from_env(config, env)
-    return agent, env
-
-
-def fill_count(size: int, percent: float) -> int:
-    """len() of a fresh CartPole ReplayBuffer after the real AgentDQN.fill(percent)."""
-    import torch
-
-    from dqn.replay import ReplayBuffer
-
-    agent, env = _cartpole()
-    buffer = ReplayBuffer(size, env.observation_space.shape, 1, state_dtype=torch.float32, seed=0)
-    with DEMO_LOCK:
-        agent.fill(env, buffer, percent=percent)
-    return len(buffer)
 
 
 def _kb(n: float) -> str:
@@ -445,7 +340,7 @@ def fill_buffer(percent: Annotated[float, Range(0.0, 100.0)] = 20.0,
 
     agent = shared_agent()
     with one_torch_thread():
-        env = _pong_env()
+        env = seed_pong_env()
         buffer = ReplayBuffer(buffer_size, (4, 84, 84), 32, map_env2model=map_env2model, seed=0)
         enough_before = buffer.enough()
         started = time.perf_counter()
@@ -482,7 +377,7 @@ def _pong_stream() -> tuple[Any, list[float]]:
     agent = shared_agent()
     with one_torch_thread():
         buffer = ReplayBuffer(STREAM_STEPS, (4, 84, 84), 1, map_env2model=map_env2model, seed=0)
-        agent.fill(_pong_env(), buffer, percent=100)
+        agent.fill(seed_pong_env(), buffer, percent=100)
         rows = _unit_rows(buffer.states[: len(buffer)].reshape(len(buffer), -1).float())
         by_lag = [float((rows[:-lag] * rows[lag:]).sum(dim=1).mean()) for lag in range(1, 31)]
         return rows, by_lag

@@ -13,8 +13,9 @@ from __future__ import annotations
 import functools
 from typing import Annotated, Any
 
-from palace.demos.base import DEMO_LOCK, Choice, Range, demo, one_torch_thread
+from palace.demos.base import Choice, Range, demo
 from palace.demos.blocks import Block, Series, Table, Text
+from palace.demos.lab import DEMO_LOCK, one_torch_thread, overlap_run, seed_config, seed_pong_env
 
 ACTION_NAMES = ("NOOP", "DOWN", "UP")
 REAL_TRANSITIONS = 40  # random-play Pong steps kept for the demos (each step is 20 frames)
@@ -23,14 +24,6 @@ REAL_TRANSITIONS = 40  # random-play Pong steps kept for the demos (each step is
 
 
 # ---------------------------------------------------------------- shared, built once
-
-
-@functools.cache
-def seed_config() -> Any:
-    """The article's preset on the CPU (a demo never needs a GPU)."""
-    from dqn.config import get_preset
-
-    return get_preset("seed").with_overrides({"device": "cpu"})
 
 
 def pong_lab() -> tuple[Any, Any, dict[str, Any]]:
@@ -49,14 +42,13 @@ def _build_pong_lab() -> tuple[Any, Any, dict[str, Any]]:
     import torch
 
     from dqn.agent import AgentDQN
-    from dqn.envs import make_env
     from dqn.replay import Experience, ReplayBuffer
 
     config = seed_config()
     with one_torch_thread(), torch.random.fork_rng():
         torch.manual_seed(0)
         agent = AgentDQN(config, (4, 84, 84), 3)
-        env = make_env(config)
+        env = seed_pong_env()  # the one shared emulator: reset with a seed below, never closed
         buffer = ReplayBuffer(REAL_TRANSITIONS, (4, 84, 84), batch_size=8,
                               map_env2model=agent.map_env2model, seed=0)
         state, _ = env.reset(seed=0)
@@ -67,7 +59,6 @@ def _build_pong_lab() -> tuple[Any, Any, dict[str, Any]]:
             done = bool(terminated or truncated)
             buffer.store(Experience(state, action, reward, next_state, done))
             state = env.reset()[0] if done else next_state
-        env.close()
         snapshot = {"weights": copy.deepcopy(agent.q_online.state_dict()),
                     "optimizer": agent.optimizer,  # a demo may swap in another one
                     "optimizer_state": copy.deepcopy(agent.optimizer.state_dict())}
@@ -328,52 +319,6 @@ def target_sync(train_steps: Annotated[int, Range(2, 30)] = 6,
 
 
 # ---------------------------------------------------------------- two workers (overlap)
-
-
-def overlap_run(steps: int, train_every: int, overlap: bool, epsilon: float) -> dict[str, Any]:
-    """A real CartPole training run (small MLP) with or without overlap, watched step by step.
-
-    Returns, for every training step, how many updates q_online has finished and which of them
-    the acting copy holds, plus the final online weights. Call inside `one_torch_thread()`.
-    """
-    import torch
-
-    from dqn.agent import AgentDQN
-    from dqn.config import get_preset
-    from dqn.envs import make_env
-    from dqn.events import StepEvent
-    from dqn.replay import build_replay_buffer
-    from dqn.seeding import set_config_seed
-
-    config = get_preset("cartpole").with_overrides({
-        "overlap": overlap, "train_frequency": train_every, "learning_starts": 8, "batch_size": 8,
-        "buffer_size": 500, "mlp_hidden": "32", "epsilon_start": epsilon, "epsilon_min": epsilon,
-        "device": "cpu", "seed": 5})
-    set_config_seed(config.seed)
-    env = make_env(config)
-    try:
-        agent = AgentDQN.from_env(config, env)
-        buffer = build_replay_buffer(config, env.observation_space.shape, "cpu", agent.map_env2model)
-
-        def flat(network: Any) -> Any:
-            return torch.cat([p.detach().reshape(-1) for p in network.parameters()]).clone()
-
-        history = [flat(agent.q_online)]  # history[k]: the weights after update k
-        rows = []
-        for event in agent.train(env, buffer, steps=steps):
-            if not isinstance(event, StepEvent):
-                continue
-            agent.wait_for_learner()  # joins the update in flight; changes no value
-            online = flat(agent.q_online)
-            if not torch.equal(online, history[-1]):
-                history.append(online)
-            if event.step > config.learning_starts and event.step % train_every == 0:
-                actor = flat(agent.q_actor)
-                held = next(k for k in range(len(history) - 1, -1, -1) if torch.equal(actor, history[k]))
-                rows.append((event.step, len(history) - 1, held))
-        return {"rows": rows, "weights": history[-1]}
-    finally:
-        env.close()
 
 
 @demo("Two workers: play with the last cast while the brain is carved")

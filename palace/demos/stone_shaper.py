@@ -9,40 +9,16 @@ inside the functions so importing this module stays cheap.
 
 from __future__ import annotations
 
-import contextlib
-import functools
 import math
-import os
-import random
-from collections.abc import Iterator
 from typing import Annotated, Any
 
-from palace.demos.base import DemoParamError, Range, demo, one_torch_thread
+from palace.demos.base import DemoParamError, Range, demo
 from palace.demos.blocks import Block, Series, Table, Text
+from palace.demos.lab import cartpole_env, one_torch_thread, seeded_runs
 
 MAX_POINTS = 400  # a Series longer than this is thinned: a terminal plot has ~80 columns
 
 
-
-
-@contextlib.contextmanager
-def preserved_global_rngs() -> Iterator[None]:
-    """set_config_seed reseeds the process-wide generators; give the app its own back after."""
-    import numpy as np
-    import torch
-
-    py_state, np_state = random.getstate(), np.random.get_state()
-    hash_seed = os.environ.get("PYTHONHASHSEED")
-    with torch.random.fork_rng():
-        try:
-            yield
-        finally:
-            random.setstate(py_state)
-            np.random.set_state(np_state)
-            if hash_seed is None:
-                os.environ.pop("PYTHONHASHSEED", None)
-            else:
-                os.environ["PYTHONHASHSEED"] = hash_seed
 
 
 def _thin(n: int) -> list[int]:
@@ -51,29 +27,6 @@ def _thin(n: int) -> list[int]:
         return list(range(n))
     step = (n - 1) / (MAX_POINTS - 1)
     return sorted({round(i * step) for i in range(MAX_POINTS)})
-
-
-@functools.cache
-def cartpole_env() -> Any:
-    import gymnasium as gym
-
-    return gym.make("CartPole-v1")
-
-
-@functools.cache
-def cartpole_states() -> tuple[Any, ...]:
-    """Real CartPole observations from one seeded random episode (float32 [4] each)."""
-    env = cartpole_env()
-    state, _ = env.reset(seed=0)
-    env.action_space.seed(0)
-    states = [state]
-    while len(states) < 100:
-        state, _, terminated, truncated, _ = env.step(int(env.action_space.sample()))
-        states.append(state)
-        if terminated or truncated:
-            state, _ = env.reset()
-            states.append(state)
-    return tuple(states)
 
 
 # ---------------------------------------------------------------- demos
@@ -155,36 +108,6 @@ def discount_table(gamma: Annotated[float, Range(0.0, 1.0)] = 0.99,
     else:
         horizon_text = "With γ = 1 nothing is discounted and the sum of future rewards can grow without bound."
     return [table, series, Text(horizon_text)]
-
-
-def _seeded_run(seed: int, n_actions: int, epsilon: float) -> dict[str, list]:
-    """One short run from set_config_seed(seed): ε-greedy actions, a sampled batch, a weight."""
-    import torch
-
-    from dqn.agent import AgentDQN
-    from dqn.config import get_preset
-    from dqn.replay import Experience, ReplayBuffer
-    from dqn.seeding import set_config_seed
-
-    set_config_seed(seed)
-    config = get_preset("cartpole").with_overrides({"seed": seed, "device": "cpu"})
-    agent = AgentDQN(config, (4,), 2)
-    states = cartpole_states()
-    agent.action_space.seed(seed)  # the random actions' stream (the coin is seeded by config.seed)
-    actions = [agent.select_action(epsilon, states[i]) for i in range(n_actions)]
-    buffer = ReplayBuffer(64, (4,), 8, state_dtype=torch.float32)  # sampler seeded from numpy
-    for slot in range(64):
-        marker = torch.tensor([float(slot), 0.0, 0.0, 0.0])  # the state remembers its slot
-        buffer.store(Experience(marker, 0, 0.0, marker, False))
-    slots = [int(v) for v in buffer.sample_batch()[0][:, 0].tolist()]
-    weight = float(next(agent.q_online.parameters()).detach().flatten()[0])
-    return {"actions": actions, "slots": slots, "weight": [weight]}
-
-
-def seeded_runs(seed: int, other_seed: int, n_actions: int, epsilon: float) -> list[dict[str, list]]:
-    """Runs for seed, seed again and other_seed, leaving the app's own generators untouched."""
-    with one_torch_thread(), preserved_global_rngs():
-        return [_seeded_run(s, n_actions, epsilon) for s in (seed, seed, other_seed)]
 
 
 @demo("Same seed, same run")

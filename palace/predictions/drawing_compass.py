@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from palace.demos.drawing_compass import seeded_network, state_batch
-from palace.demos.drawing_table import one_torch_thread, wrapper
+from palace.demos.lab import one_torch_thread, seeded_network, state_batch, wrapper
 
 
 def network_output_shape() -> tuple[int, ...]:
@@ -88,13 +87,13 @@ def target_trainable_tensors() -> int:
 
 def rmsprop_first_step() -> float:
     """Largest weight change of q_online after one real RMSprop step (lr 0.00025): ≈ 0.0025."""
-    from palace.demos.drawing_compass import first_step_gap
+    from palace.demos.lab import first_step_gap
 
     return round(first_step_gap(0.00025), 6)
 
 
 def old_network_parameters() -> int:
     """Parameters of the article's first design (128·7, 64·5, 32·3, stride 1): 85,185,251."""
-    from palace.demos.drawing_compass import old_network
+    from palace.demos.lab import old_network
 
     return sum(p.numel() for p in old_network("meta").parameters())

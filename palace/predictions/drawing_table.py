@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from palace.demos.drawing_table import one_torch_thread, pong_env, wrapper
+from palace.demos.lab import one_torch_thread, pong_env, wrapper
 
 
 def raw_frame_shape() -> tuple[int, ...]:

@@ -48,7 +48,7 @@ def greedy_q_shape() -> tuple[int, ...]:
     import torch
 
     from dqn.network import build_network
-    from palace.demos.plumb_line import one_torch_thread, seed_config
+    from palace.demos.lab import one_torch_thread, seed_config
 
     with one_torch_thread(), torch.inference_mode():
         q_online = build_network(seed_config(), (4, 84, 84), 3)
@@ -82,7 +82,7 @@ def len_after_wrap() -> int:
 
 def pong_state_shape() -> tuple[int, ...]:
     """Shape of the state after one real Pong step through the seed preset's pipeline."""
-    from palace.demos.plumb_line import real_transition
+    from palace.demos.lab import real_transition
 
     return tuple(real_transition(seed=0, model_action=0).state.shape)
 
@@ -107,7 +107,7 @@ def fresh_states_shape() -> tuple[int, ...]:
 
 def bytes_per_transition() -> int:
     """Bytes of one slot of a real Pong ReplayBuffer, over all five field tensors."""
-    from palace.demos.plumb_line import slot_bytes
+    from palace.demos.lab import slot_bytes
 
     return sum(slot_bytes(frames=4, side=84, state_dtype="uint8").values())
 
@@ -126,7 +126,7 @@ def stored_max_after_sampling() -> int:
 
 def binary_wins_in_batch() -> int:
     """Rewarding transitions in one BinaryReplayBuffer batch of 32 (a stream with 1 win in 50)."""
-    from palace.demos.plumb_line import rewarding_shares
+    from palace.demos.lab import rewarding_shares
 
     shares = rewarding_shares(stream_length=2000, win_rate=1 / POSITIVE_EVERY, loss_rate=0.0,
                               batch_size=32, batches=1, seed=0)
@@ -135,7 +135,7 @@ def binary_wins_in_batch() -> int:
 
 def fill_twenty_percent() -> int:
     """len() of a 200-slot buffer after AgentDQN.fill(percent=20) on CartPole."""
-    from palace.demos.plumb_line import fill_count
+    from palace.demos.lab import fill_count
 
     return fill_count(size=200, percent=20)
 

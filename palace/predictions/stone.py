@@ -161,7 +161,7 @@ def twin_gap_after_sync() -> float:
 
 def overlap_weight_differences() -> int:
     """Weights that differ between a one-thread and an overlapped run with random play (ε = 1)."""
-    from palace.demos.stone import one_torch_thread, overlap_run
+    from palace.demos.lab import one_torch_thread, overlap_run
 
     with one_torch_thread():
         serial, overlapped = (overlap_run(48, 4, overlap, epsilon=1.0)["weights"] for overlap in (False, True))

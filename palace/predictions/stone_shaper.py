@@ -39,7 +39,7 @@ def episodes_to_floor_099() -> int:
 
 def actions_differing_same_seed() -> int:
     """Actions that differ between two runs started with set_config_seed(7): 0."""
-    from palace.demos.stone_shaper import seeded_runs
+    from palace.demos.lab import seeded_runs
 
     first, again, _ = seeded_runs(7, 8, 20, 0.5)
     return sum(a != b for a, b in zip(first["actions"], again["actions"], strict=True))

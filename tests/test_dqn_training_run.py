@@ -47,6 +47,7 @@ def test_a_stopped_frame_buffer_run_resumes_with_its_buffer_full(tmp_path, one_t
     resumed.close()
 
 
+@pytest.mark.slow  # real training and a resume: ~8 s in a full run
 def test_a_resumed_run_without_its_buffer_refills_before_learning(tmp_path, one_torch_thread):
     # replay_save_mb=0: the buffer is never saved, as for a buffer over the limit.
     config = SMALL_PONG.with_overrides({"replay_save_mb": "0"})
@@ -69,6 +70,7 @@ def test_a_resumed_run_without_its_buffer_refills_before_learning(tmp_path, one_
     resumed.close()
 
 
+@pytest.mark.slow  # real training with evaluations: ~13 s in a full run
 def test_evaluations_during_training_choose_best(tmp_path, one_torch_thread):
     config = SMALL_PONG.with_overrides({"eval_interval": "300", "eval_episodes": "1",
                                         "total_steps": "600"})

@@ -8,6 +8,7 @@ from __future__ import annotations
 import sqlite3
 from datetime import timedelta
 
+import pytest
 from test_review_fixtures import make_palace
 
 from palace.review import scheduler, store
@@ -119,6 +120,7 @@ async def test_bad_stored_settings_and_an_unschedulable_state_keep_the_screen(pa
     assert app.return_code == 0
 
 
+@pytest.mark.slow  # MAX_ANSWER + 20 key presses through Pilot: ~33 s in a full run
 async def test_a_very_long_answer_is_cut_at_the_limit(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch")
     async with app.run_test(size=(80, 24)) as pilot:

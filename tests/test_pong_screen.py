@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from pong_agents import paddle_y
 from textual.app import App
 from textual.widgets import Static
@@ -27,6 +28,7 @@ async def wait_for(pilot, condition, seconds: float = 90.0) -> None:
     raise AssertionError("timed out waiting for the game")
 
 
+@pytest.mark.slow  # real Pong played through the screen: ~10 s in a full run
 async def test_w_sends_up_and_moves_the_paddle_then_pause_stops_the_game():
     screen = PlayScreen(seed=0, no_agent=True)
     async with PongTestApp(screen).run_test(size=(100, 32)) as pilot:

@@ -171,6 +171,7 @@ def test_watch_mode_with_no_checkpoint_plays_a_random_policy():
     game.close()
 
 
+@pytest.mark.slow  # a `palace play` process start-up
 def test_a_broken_checkpoint_is_refused_in_one_line(tmp_path):
     from dqn.checkpoint import CheckpointError
 
@@ -185,6 +186,7 @@ def test_a_broken_checkpoint_is_refused_in_one_line(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("palace: error:") and "junk.pt" in lines[0]
 
 
+@pytest.mark.slow  # a `palace watch` process start-up
 def test_absurd_cli_values_are_refused():
     result = subprocess.run([sys.executable, "-m", "palace", "watch", "--epsilon", "3"],
                             capture_output=True, text=True, timeout=60)

@@ -3,7 +3,7 @@
 Used by tests/test_browser_*.py and bench/browser_shots.py. The page's text is read from the
 page's own terminal emulator (xterm.js's buffer: the rows it draws), captured by an init script
 when textual.js creates it; the same script counts the websocket messages the page receives and
-the screen updates xterm.js renders. No browser is ever downloaded: Playwright is pointed at
+the screen updates xterm.js renders (and each message's size in bytes). No browser is ever downloaded: Playwright is pointed at
 /usr/bin/chromium.
 """
 
@@ -29,7 +29,7 @@ INSTALL_CHROMIUM = (f"{CHROMIUM} is missing: install Debian's Chromium with "
 # Runs in the page before textual.js: keeps a handle on the xterm.js Terminal that textual.js
 # assigns to `this.terminal`, and timestamps what the page receives and draws.
 INIT_SCRIPT = """
-window.__palace = {term: null, messages: [], renders: [], hyperlinks: 0};
+window.__palace = {term: null, messages: [], sizes: [], renders: [], hyperlinks: 0};
 (() => {
   const NativeWebSocket = window.WebSocket;
   window.WebSocket = class extends NativeWebSocket {
@@ -39,6 +39,7 @@ window.__palace = {term: null, messages: [], renders: [], hyperlinks: 0};
         if (typeof e.data === 'string') return;
         window.__palace.messages.push(performance.now());
         const bytes = new Uint8Array(e.data);  // OSC 8 (a hyperlink): ESC ] 8 ;
+        window.__palace.sizes.push(bytes.length);  // bytes of this message (messages[i])
         for (let i = 0; i + 3 < bytes.length; i++) {
           if (bytes[i] === 27 && bytes[i + 1] === 93 && bytes[i + 2] === 56 && bytes[i + 3] === 59) {
             window.__palace.hyperlinks++;

@@ -35,7 +35,9 @@ def test_recall_normalises_case_spacing_punctuation_and_unicode():
     answers = ["Frame skipping"]
     for text in ["frame skipping", "  FRAME   skipping! ", "frame-skipping", "Ｆｒａｍｅ skipping"]:
         assert graders.grade_recall(answers, text).verdict == "right", text
-    assert graders.grade_recall(answers, "frame skpping").verdict == "close"
+    # one letter wrong in a long word is that word; more is a spelling slip
+    assert graders.grade_recall(answers, "frame skpping").verdict == "right"
+    assert graders.grade_recall(answers, "frme skpping").verdict == "close"
     assert graders.grade_recall(answers, "replay buffer").verdict == "wrong"
 
 
@@ -51,16 +53,20 @@ def test_recall_numbers_compare_numerically():
 
 
 def test_near_miss_carries_a_diff_against_the_expected_answer():
-    result = graders.grade_recall(["grayscale"], "greyscale")
+    result = graders.grade_recall(["grayscale"], "greyscal")
     assert result.verdict == "close"
     assert "".join(text for op, text in result.diff if op != "+") == "grayscale"
+    assert ("-", "a") in result.diff and ("+", "e") in result.diff
+    # one letter wrong in a long word is right, and still shows how it is spelled
+    result = graders.grade_recall(["grayscale"], "greyscale")
+    assert result.verdict == "right"
     assert ("-", "a") in result.diff and ("+", "e") in result.diff
 
 
 def test_suggested_rating_follows_the_verdict():
     assert graders.grade_recall(["4"], "4").suggested_rating == 3
     # a near miss does not preselect a passing rating: the learner decides
-    assert graders.grade_recall(["grayscale"], "greyscale").suggested_rating == 1
+    assert graders.grade_recall(["grayscale"], "greyscal").suggested_rating == 1
     assert graders.grade_recall(["4"], "7").suggested_rating == 1
 
 

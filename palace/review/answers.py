@@ -111,6 +111,35 @@ def spelling_slip(given: str, expected: str) -> bool:
     return True
 
 
+LONG_WORD = 7  # letters: a one-letter typo in a word this long is still that word
+
+
+def _one_edit(a: str, b: str) -> bool:
+    """One letter inserted, dropped, changed, or two neighbours swapped (Damerau distance 1)."""
+    if a == b or abs(len(a) - len(b)) > 1:
+        return False
+    if len(a) == len(b):
+        diffs = [i for i in range(len(a)) if a[i] != b[i]]
+        return len(diffs) == 1 or (len(diffs) == 2 and diffs[1] == diffs[0] + 1 and
+                                   a[diffs[0]] == b[diffs[1]] and a[diffs[1]] == b[diffs[0]])
+    short, long_ = (a, b) if len(a) < len(b) else (b, a)
+    return any(long_[:i] + long_[i + 1:] == short for i in range(len(long_)))
+
+
+def one_letter_typo(given: str, expected: str) -> bool:
+    """`given` is `expected` with one letter wrong in one long word ('the Belman equation',
+    'space invaderz'): every other word the same, the word at least LONG_WORD letters, no digit
+    or symbol changed. Such an answer names the word; a bigger slip is only close."""
+    words_g, words_e = given.split(), expected.split()
+    if len(words_g) != len(words_e) or given == expected:
+        return False
+    differ = [(g, e) for g, e in zip(words_g, words_e, strict=True) if g != e]
+    if len(differ) != 1:
+        return False
+    g, e = differ[0]
+    return g.isalpha() and e.isalpha() and len(e) >= LONG_WORD and _one_edit(g, e)
+
+
 def parse_number(text: object) -> float | None:
     """A number as a learner may type it (see palace.review.numbers): '0.99', '99 %', '1e-4',
     '1,000', '1/4', '50k', '65 episodes', 'eighty-four', '210x160x3'."""

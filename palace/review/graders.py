@@ -29,12 +29,15 @@ from palace.review.answers import (  # noqa: F401 - re-exported: graders.clean e
     is_shape,
     key_words,
     normalise_text,
+    one_letter_typo,
     parse_number,
     parse_shape,
     similarity,
     spelling_slip,
 )
-from palace.review.numbers import Number, numbers_in, read_number
+from palace.review.choice_words import option_by_meaning
+from palace.review.code_match import canonical, same_code
+from palace.review.numbers import Number, digit_words, numbers_in, read_number
 
 # A near miss must not preselect a passing rating: wrong and close ⇒ Again, right ⇒ Good.
 SUGGESTED_RATING: dict[str, int] = {"wrong": 1, "close": 1, "right": 3}
@@ -232,6 +235,16 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
             return Grade("right", shown, credit=1.0)
     if any_number:
         return Grade("wrong", shown, "a different number")
+    trap_texts = {normalise_text(trap) for trap in traps}
+    for answer in accepted:
+        expected_text = normalise_text(answer)
+        if read_number(clean(answer)) is not None:
+            continue
+        if (one_letter_typo(given_text, expected_text) or one_letter_typo(
+                _ARTICLE.sub("", given_text), _ARTICLE.sub("", expected_text))) and not any(
+                trap == given_text or one_letter_typo(given_text, trap) for trap in trap_texts):
+            return Grade("right", shown, f"spelled {expected_text}", 1.0,
+                         char_diff(given_text, expected_text))
     for answer in accepted:
         expected_text = normalise_text(answer)
         if read_number(clean(answer)) is None and spelling_slip(given_text, expected_text):
@@ -254,10 +267,43 @@ def _alternate_parts(given: str) -> list[str]:
 # ---------------------------------------------------------------- one grader per kind
 
 
+_OF_TOTAL = re.compile(r"^\s*(\S+)\s+(?:of|out\s+of)\s+(?:the\s+)?(\S+)\b(.*)$", re.IGNORECASE)
+
+
+def _of_the_question(given: str, question: str) -> str:
+    """'2 of 6' (or '2 out of the 6 actions') answers 'how many of the 6 …?' with 2, when 6 is
+    the question's own total; any other total is the learner's and stays in the answer."""
+    m = _OF_TOTAL.match(clean(given))
+    if not m or not question:
+        return given
+    count, total = read_number(m.group(1)), read_number(m.group(2))
+    in_question = [float(n) for n in re.findall(r"(?<![\w.])\d+(?:\.\d+)?(?![\w])", question)]
+    if count is None or total is None or not any(
+            compare_numbers(total.value, q) == "right" for q in in_question):
+        return given
+    return f"{m.group(1)} {m.group(3).strip()}".strip()
+
+
+_LABEL = re.compile(r"\b[A-Za-z_]+\d+\w*")  # uint8, float32: names a figure is given for
+
+
+def _labels_swapped(given: str, question: str) -> bool:
+    """'7056 as float32 and 28224 as uint8' for 'how many bytes as uint8, and as float32?':
+    the question's labels named in another order than the question's (the figures are
+    compared in the question's order)."""
+    asked = list(dict.fromkeys(m.casefold() for m in _LABEL.findall(question)))
+    named = [m.casefold() for m in _LABEL.findall(clean(given)) if m.casefold() in asked]
+    named = list(dict.fromkeys(named))
+    return len(named) >= 2 and named != [label for label in asked if label in named]
+
+
 def grade_recall(answers: Sequence[str], given: str, *, traps: Sequence[str] = (),
-                 tolerance: float = 0.0) -> Grade:
+                 tolerance: float = 0.0, question: str = "") -> Grade:
     shown = answers[0] if answers else ""
-    return _text_grade(given, answers, shown, traps=traps, tolerance=tolerance)
+    if _labels_swapped(given, question):
+        return Grade("wrong", shown, "the figures go in the question's order")
+    return _text_grade(_of_the_question(given, question), answers, shown, traps=traps,
+                       tolerance=tolerance)
 
 
 def option_letter(index: int) -> str:
@@ -321,12 +367,17 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
         raise AskAgain(f"'{typed[:30]}' starts {len(starts)} options: type more, or {letters}")
     slips = [i for i, text in enumerate(texts) if spelling_slip(typed_text, text)]
     if len(slips) == 1:
+        if slips[0] == right_index and one_letter_typo(typed_text, texts[right_index]):
+            return Grade("right", shown, f"spelled {texts[right_index]}", 1.0,
+                         char_diff(typed_text, texts[right_index]))
         if slips[0] == right_index:
             return Grade("close", shown, "a spelling slip", 0.5,
                          char_diff(typed_text, texts[right_index]))
         return chosen(slips[0])
     if (index := _option_by_words(typed, options)) is not None:
         return chosen(index)
+    if (index := option_by_meaning(typed, options)) is not None:
+        return chosen(index)  # the learner's own words for one option (choice_words.py)
     raise AskAgain(f"that names no option: type {letters} or the start of an option")
 
 
@@ -453,18 +504,33 @@ def _code(text: str) -> str:
 _WHOLE_FLOAT = re.compile(r"(?<![\w.])(\d+)\.0*(?![\w.])")
 
 
+# Words a learner may put before the code ('with replace=False', 'use optim.RMSprop'); only
+# stripped when the whole answer does not parse as code.
+_PROSE_BEFORE_CODE = re.compile(r"^(?:with|using|use|pass|passing|set|setting|via|by)\s+(?=\S)",
+                                re.IGNORECASE)
+
+
 def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
                 accept: Sequence[str] = ()) -> Grade:
-    """The hidden fragment of the live source (or one of the prompt's `accept` writings);
-    whitespace and quote style never count, case does (a near miss in case or spelling is
-    close, a different symbol or number wrong)."""
-    typed = _code(clean(given))
+    """The hidden fragment of the live source (or one of the prompt's `accept` writings),
+    compared as code where both parse (palace/review/code_match.py: keyword or positional
+    arguments, commuted operands, torch.float for torch.float32 and the like are the same
+    code), else as text; whitespace and quote style never count, case does (a near miss in
+    case or spelling is close, a different symbol or number wrong)."""
+    text = clean(given)
+    if canonical(text) is None and (m := _PROSE_BEFORE_CODE.match(text)):
+        text = text[m.end():]  # 'with replace=False': the code, said in a sentence
+    typed = _code(text)
     expected = _code(fragment)
     if not typed:
         return Grade("wrong", fragment, "no answer")
-    if typed == expected or any(typed == _code(other) for other in accept):
+
+    def same(other: str) -> bool:
+        return typed == _code(other) or bool(same_code(text, other))
+
+    if same(fragment) or any(same(other) for other in accept):
         return Grade("right", fragment, credit=1.0)
-    if any(typed == _code(trap) for trap in traps):
+    if any(same(trap) for trap in traps):
         return Grade("wrong", fragment, TRAP_NOTE)
     if typed.casefold() == expected.casefold():
         return Grade("close", fragment, "check the case", 0.5, char_diff(typed, expected))
@@ -478,7 +544,7 @@ _NO = {"no", "false", "n", "0", "nope", "it does not", "they do not", "not"}
 
 
 def grade_predict(expected: Any, given: str, *, traps: Sequence[str] = (),
-                  tolerance: float = 0.0) -> Grade:
+                  tolerance: float = 0.0, question: str = "") -> Grade:
     """Against the value computed by running project code (a shape, a number, text or bool)."""
     if hasattr(expected, "item") and getattr(expected, "ndim", 0) == 0:
         expected = expected.item()  # a 0-d tensor or numpy scalar
@@ -505,7 +571,8 @@ def grade_predict(expected: Any, given: str, *, traps: Sequence[str] = (),
         return Grade("right", shown, credit=1.0) if right else Grade("wrong", shown)
     shown = format_value(expected)
     if isinstance(expected, int | float):
-        return _text_grade(given, [repr(expected)], shown, traps=traps, tolerance=tolerance)
+        return _text_grade(_of_the_question(given, question), [repr(expected)], shown,
+                           traps=traps, tolerance=tolerance)
     return _text_grade(given, [shown], shown, traps=traps, tolerance=tolerance)
 
 
@@ -533,6 +600,7 @@ def grade_peg(
     of the palace's word, exactly ('01' ≠ '1')."""
     if direction == "to_number":
         typed = "".join(clean(given).split()).rstrip(".!%")  # '20 %' for the fill percentage
+        typed = digit_words(clean(given)) or typed  # 'zero zero', 'double zero' for 00
         if not typed:
             return Grade("wrong", number, "no answer")
         if typed == number:
@@ -561,6 +629,8 @@ def grade_peg(
             return False
         return decoded == number or word in story_words
 
+    if len(words) > 1 and (palace_word.casefold() in words or story_words & set(words)):
+        return Grade("right", shown, credit=1.0)  # 'popeye the sailor': the peg, and more
     if all(_VOWELS & set(w) for w in words) and (spells(phrase.replace(" ", "")) or
                                                  spells(words[-1])):
         note = "" if words[-1] == palace_word.casefold() else \

@@ -207,6 +207,28 @@ def _bare(s: str) -> float | None:
     return _words(s)
 
 
+_REPEAT = {"double": 2, "triple": 3}
+
+
+def digit_words(text: str) -> str | None:
+    """Digits said one by one, as a peg's number is read aloud: 'zero zero' and 'double zero'
+    are '00', 'oh one' is '01', 'nine nine' is '99'; None unless every word is a digit word
+    (two at least, or 'double'/'triple' and one)."""
+    words = re.sub(r"[-,;/]", " ", text.lower()).split()
+    if not 1 < len(words) <= 12:
+        return None
+    digits, repeat = [], 1
+    for word in words:
+        if word in _REPEAT and repeat == 1:
+            repeat = _REPEAT[word]
+        elif word in _DIGIT_WORDS:
+            digits.append(_DIGIT_WORDS[word] * repeat)
+            repeat = 1
+        else:
+            return None
+    return "".join(digits) if repeat == 1 else None
+
+
 def read_number(text: str) -> Number | None:
     """The number in what a learner typed, or None when it is not one number."""
     s = text.replace("−", "-").replace("_", "").replace("’", "'").strip()
@@ -243,11 +265,20 @@ _NEGATION = re.compile(r"\b(?:not|no|never|isn't|aren't|without|except|rather th
                        re.IGNORECASE)
 
 
+_IDENTIFIER = re.compile(r"\b[A-Za-z_]+\d+\w*")
+_REPEATS = re.compile(r"\b(?:\d+|one|two|three|four|five|six|seven|eight|nine|ten|twice|once)"
+                      r"\s+times\b|\b(?:twice|once)\b", re.IGNORECASE)
+
+
 def numbers_in(text: str) -> list[float] | None:
     """The numbers written as digits in a short phrase, in order ('7,056 bytes and 28,224
     bytes' → [7056, 28224]); None when the phrase negates or holds no number."""
     if len(text) > MAX_NUMBER_CHARS * 2 or _NEGATION.search(text):
         return None
+    text = _IDENTIFIER.sub(" ", text)  # 'as uint8', 'as float32': a name, not a figure
+    if (fewer := _REPEATS.sub(" ", text)) != text and (
+            _NUMBER_TOKEN.search(fewer) or re.search(r"\b(?:single|one)\b", fewer, re.I)):
+        text = fewer  # 'a single frame, repeated four times': the figure is the one
     tokens = _NUMBER_TOKEN.findall(text)
     rest = _NUMBER_TOKEN.sub(" ", text)
     if not tokens and not re.search(r"\d", text):  # 'by one update', 'a single frame'

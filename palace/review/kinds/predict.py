@@ -65,7 +65,8 @@ class Predict(PromptKind):
 
         return graders.grade_predict(context.get("expected_value"), given,
                                      traps=tuple(getattr(prompt, "traps", ()) or ()),
-                                     tolerance=float(getattr(prompt, "tolerance", 0.0) or 0.0))
+                                     tolerance=float(getattr(prompt, "tolerance", 0.0) or 0.0),
+                                     question=str(getattr(prompt, "question", "") or ""))
 
     def anki_answer(self, prompt: Any, view: Any) -> str:
         from palace.review import graders

@@ -35,7 +35,8 @@ class Recall(PromptKind):
 
         return graders.grade_recall(list(prompt.answers or []), given,
                                     traps=tuple(getattr(prompt, "traps", ()) or ()),
-                                    tolerance=float(getattr(prompt, "tolerance", 0.0) or 0.0))
+                                    tolerance=float(getattr(prompt, "tolerance", 0.0) or 0.0),
+                                    question=str(getattr(prompt, "question", "") or ""))
 
     def anki_answer(self, prompt: Any, view: Any) -> str:
         return prompt.answers[0] if prompt.answers else ""

@@ -1,0 +1,155 @@
+"""Which option a choice answer in the learner's own words names.
+
+A learner who answers a choice prompt with a sentence ('greedy: argmax of the online
+network', 'reproducibility', '4x the learning rate') names an option when the words that set
+that option apart are in the answer. Words are compared by their Snowball stems
+('reproducibility' and 'reproduced' are 'reproduc'), a few synonyms ('net' and 'network',
+'argmax' and 'largest', 'immediate' and 'next'), and numbers by value ('1M' is 'a million',
+'4x' is 'multiply … 4').
+
+Each word of the answer weighs by how few options have it: a word only one option has weighs 1,
+a word every option has weighs nothing. The option named is the one the answer's words weigh
+most for, by a clear margin, covering at least half of the answer's words, with at least one
+word no other option has or two that only it has together. Negation: the words a negation
+rules out ('no squashing', 'not the target') are no evidence for any option, and an option
+that asserts a word the answer rules out (or rules out a word the answer asserts) is never
+the one named. A negation word alone names nothing, nor does a bare two-word contrast ('past
+vs future': which is which?). When nothing clearly wins the caller asks
+again.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
+
+import snowballstemmer
+
+from palace.review.answers import clean
+from palace.review.numbers import read_number
+
+_STEMMER = snowballstemmer.stemmer("english")
+
+_STOP = frozenset("""a an the of to in on at by for from with and or as is are was were be been
+being it its it's this that these those there here they them their we you i he she his her do
+does did doing so then than which who whom what when where how just also very each into onto
+upon about would will can could should may might must has have had any some s t""".split())
+_NEGATIONS = frozenset({"not", "no", "never", "none", "without", "nor", "nothing", "neither"})
+_SCOPE_ENDS = frozenset({"but", "so", "because", "since", "while", "whereas", "yet", "and",
+                         "only"})
+_SCOPE_WORDS = 3  # a negation rules out at most this many content words after it
+
+# Synonyms, by Snowball stem: each maps to the first of its group.
+_SYNONYMS = {stem: group[0] for group in (
+    ("max", "largest", "biggest", "highest", "maximum", "greatest", "best", "argmax", "top"),
+    ("min", "smallest", "lowest", "minimum", "least", "argmin"),
+    ("network", "net"),
+    ("next", "immedi"),
+    ("error", "except", "rais"),
+    ("repeat", "reproduc"),
+    ("multipli", "x"),
+    ("divid", "split"),
+    ("inplac",),
+) for stem in group}
+_GREEK = {"ε": " epsilon ", "γ": " gamma ", "θ": " theta ", "δ": " delta ", "α": " alpha "}
+_CONTRACTIONS = ((re.compile(r"\bcan't\b"), "can not"), (re.compile(r"\bwon't\b"), "will not"),
+                 (re.compile(r"n't\b"), " not"))
+_TOKEN = re.compile(r"(?P<times>\d+(?:\.\d+)?\s*(?:x|×|times)\b)|"
+                    r"(?P<number>\d[\d,]*(?:\.\d+)?(?:\s*[km]\b)?)|"
+                    r"(?P<word>[^\W\d]+)|(?P<break>[,;:.()!?])")
+_SCALE_WORDS = {"million": 1e6, "thousand": 1e3, "billion": 1e9}
+_BARE_CONTRAST = re.compile(r"^\W*\w+\W+(?:vs\.?|versus|or|and)\W+\w+\W*$", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class Words:
+    positive: frozenset[str]  # asserted, negation words as the one token 'not'
+    negated: frozenset[str]  # ruled out ('no squashing': squash)
+
+    @property
+    def all(self) -> frozenset[str]:
+        return self.positive | self.negated
+
+
+def _number(text: str) -> str | None:
+    number = read_number(text.replace(" ", ""))
+    return None if number is None else f"#{number.value:g}"
+
+
+@cache
+def words(text: str) -> Words:
+    """The answer's (or an option's) words as stems, asserted or ruled out."""
+    text = clean(text).casefold().replace("’", "'").replace("′", "'")
+    for pattern, replacement in _CONTRACTIONS:
+        text = pattern.sub(replacement, text)
+    for letter, name in _GREEK.items():
+        text = text.replace(letter, name)
+    text = re.sub(r"\bin[\s-]+place\b", "inplace", text)
+    text = re.sub(r"\b(?:rather\s+than|instead\s+of)\b", " not ", text)
+    positive: set[str] = set()
+    negated: set[str] = set()
+    scope = 0
+    for m in _TOKEN.finditer(text):
+        if m.group("break"):
+            scope = 0
+            continue
+        found: list[str] = []
+        if m.group("times"):
+            count = re.match(r"\d+(?:\.\d+)?", m.group("times"))
+            found = [f"#{float(count.group(0)):g}", "multipli"] if count else []
+        elif m.group("number"):
+            found = [n] if (n := _number(m.group("number"))) else []
+        else:
+            word = m.group("word")
+            if word in _NEGATIONS:
+                positive.add("not")
+                scope = _SCOPE_WORDS
+                continue
+            if word in _SCOPE_ENDS:
+                scope = 0
+            if word in _SCALE_WORDS:
+                found = [f"#{_SCALE_WORDS[word]:g}"]
+            elif word not in _STOP:
+                stem = _STEMMER.stemWord(word)
+                found = [_SYNONYMS.get(stem, stem)]
+        for token in found:
+            if scope > 0:
+                negated.add(token)
+                scope -= 1
+            else:
+                positive.add(token)
+    return Words(frozenset(positive), frozenset(negated - positive))
+
+
+def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
+    """The index of the one option the answer's own words clearly name, else None."""
+    answer = words(typed)
+    evidence = answer.positive - {"not"}
+    if not evidence or len(options) < 2:
+        return None
+    if _BARE_CONTRAST.match(clean(typed)):
+        return None  # 'past vs future' names both sides, not which is which: ask again
+    own = [words(option) for option in options]
+    n = len(options)
+
+    def weight(token: str) -> float:
+        df = sum(token in option.all for option in own)
+        return 0.0 if df == 0 else (n - df) / (n - 1)
+
+    scores, covered, unique = [], [], []
+    for option in own:
+        blocked = bool(answer.negated & option.positive) or bool(answer.positive &
+                                                                option.negated)
+        hits = [t for t in evidence if t in option.all]
+        scores.append(-1.0 if blocked else sum(weight(t) for t in hits))
+        covered.append(len(hits) / len(evidence))
+        unique.append(sum(1 for t in hits if weight(t) == 1.0))
+    best = max(range(n), key=scores.__getitem__)
+    rest = max(score for i, score in enumerate(scores) if i != best)
+    if scores[best] < 1.0 or scores[best] - rest < 0.5 or covered[best] < 0.5:
+        return None
+    if any(unique[i] for i in range(n) if i != best):
+        return None  # the answer also has words only another option has: ask again
+    return best

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from dqn.agent import AgentDQN
+from palace.workshop.families import get_family
 from palace.workshop.model import load_exercises
-from palace.workshop.probes import GAMMA, PROBES, ProbeEnv, run_probe
+from palace.workshop.probes import EXTRA_PROBES, GAMMA, PROBES, ProbeEnv, probes_for, run_probe
 from palace.workshop.source import reference_code, start_code
 from palace.workshop.validate import run_trusted
 
@@ -41,7 +42,7 @@ def test_the_probes_say_what_the_right_values_are():
 @pytest.mark.parametrize("exercise", ONE_PER_FUNCTION, ids=lambda e: e.function.split(":")[1])
 def test_the_reference_reaches_every_known_q_value(exercise):
     results = run_trusted(exercise, reference_code(exercise), 2)
-    assert len(results) == len(PROBES)
+    assert len(results) == len(probes_for(get_family(exercise.function).extra_probes))
     assert all(r.ok for r in results), [(r.name, r.message) for r in results if not r.ok]
 
 
@@ -54,6 +55,13 @@ def test_the_starting_file_fails_a_probe(exercise):
         assert not any("NotImplementedError" in r.message for r in failed)
         # a wrong Q-value, named, or right values that the agent's own games do not use
         assert any("known" in r.message or "games earned" in r.message for r in failed)
+    if exercise.id in SEEN_BY_EXTRA:
+        # the bug the five probes cannot see fails the probe made for it, and only that one
+        assert [r.name.rsplit(" (", 1)[0] for r in failed] == [EXTRA_PROBES[SEEN_BY_EXTRA[exercise.id]].name]
+
+
+# the repairs whose bug only a family's extra probe shows, and that probe
+SEEN_BY_EXTRA = {"pl-sample-newest": "streaks", "st-target-grad": "split", "ss-epsilon-stuck": "long-game"}
 
 
 def test_a_plug_is_undone_after_the_trusted_run():

@@ -110,7 +110,7 @@ def main(argv: list[str]) -> int:
             if family.plug is None:
                 continue
             family.plug(learner)
-            results = probes.run_level2(family.probe_overrides)
+            results = probes.run_level2(family.probe_overrides, family.extra_probes)
         else:
             from palace.workshop.cartpole import run_level3
 

@@ -17,6 +17,21 @@ Andy Jones, "Debugging RL, Without the Agonizing Pain", 2021):
    over the last `PLAY_WINDOW` training episodes, at ε = 0.2, a right ε-greedy earns
    (1 − ε)·1 + ε·0 = 0.8 a game on average; it must earn at least `PLAY_MIN` (an inverted coin,
    random 80 % of the time, earns 0.2).
+
+Three more probes run only for the functions whose bug the five above cannot see (a family's
+`extra_probes`, `palace/workshop/families/`), each measured to pass the project's code and fail
+that bug:
+
+6. rewards in streaks (the replay sampler): one state, the reward 1 for 50 games, then 0 for
+   50, three times over; Q = 0.5, the mean of what the memory holds, when a batch is drawn from
+   all of it; a batch of the newest transitions only learns the last streak (Q → 0);
+7. a coin-flip split (the Bellman target): from the start (s = 0) a coin sends the game to
+   s = +1 (reward +1 next) or s = −1 (reward −1): Q = 0, +1, −1; a target that carries a
+   gradient (the residual gradient) also pulls Q(±1) towards each other, since it minimises
+   the squared Bellman error of a random next state (Q(±1) → ±0.55 at γ = 0.9);
+8. a long game (the ε schedule): 5 steps a game, each step action 1 pays +1 and action 0 pays
+   −1; Q(last, a) = −1, +1, and the agent's own play earns (1 − ε)·1 = 0.8 a step once ε
+   reaches its floor at step 150; a schedule counted in games reaches only ε ≈ 0.7 by the end.
 """
 
 from __future__ import annotations
@@ -33,8 +48,11 @@ import torch
 GAMMA = 0.9
 TOLERANCE = 0.15
 STEPS = 300  # ~260 updates: a few seconds per probe on a busy 2-core CPU
-PLAY_WINDOW = 150  # the last training episodes (ε at its floor) whose rewards are averaged
+PLAY_WINDOW = 150  # the last training steps (ε at its floor) whose rewards are averaged
 PLAY_MIN = 0.5  # 0.8 expected at ε = 0.2, the inverted coin 0.2: 3.7 standard errors from each
+
+
+STREAK = 50  # games per streak in the streak probe
 
 
 class ProbeEnv(gym.Env):
@@ -70,6 +88,48 @@ class ProbeEnv(gym.Env):
         return obs, reward, done, False, {}
 
 
+class StreakEnv(ProbeEnv):
+    """One step, one state; the reward is 1 for `STREAK` games, then 0 for `STREAK`, and so on."""
+
+    def __init__(self) -> None:
+        super().__init__(1)
+        self.games = 0
+
+    def step(self, action: int):
+        reward = 1.0 if (self.games // STREAK) % 2 == 0 else 0.0
+        self.games += 1
+        return np.zeros(1, dtype=np.float32), reward, True, False, {}
+
+
+class SplitEnv(ProbeEnv):
+    """s = 0, then a coin: s = +1 or −1, whose reward is its sign, then the end."""
+
+    def __init__(self) -> None:
+        super().__init__(2)
+
+    def _obs(self) -> np.ndarray:
+        return np.array([0.0 if self.t == 0 else self.sign], dtype=np.float32)
+
+    def step(self, action: int):
+        self.t += 1
+        if self.t == 1:
+            return self._obs(), 0.0, False, False, {}
+        return np.zeros(1, dtype=np.float32), self.sign, True, False, {}
+
+
+class LongGameEnv(ProbeEnv):
+    """5 steps a game (s = t/4); every step action 1 pays +1, action 0 pays −1."""
+
+    def __init__(self) -> None:
+        super().__init__(5, n_actions=2)
+
+    def step(self, action: int):
+        self.t += 1
+        done = self.t >= self.length
+        obs = self._obs() if not done else np.zeros(1, dtype=np.float32)
+        return obs, 1.0 if int(action) == 1 else -1.0, done, False, {}
+
+
 @dataclass(frozen=True)
 class Probe:
     name: str
@@ -90,6 +150,17 @@ PROBES = (
     Probe("action-dependent reward: Q = (−1, +1), and played", lambda: ProbeEnv(1, n_actions=2,
           action_reward=True), 2, ((0.0, 0, -1.0), (0.0, 1, 1.0)), plays=True),
 )
+# Run only for the families that name them (`extra_probes`), after the five above.
+EXTRA_PROBES = {
+    "streaks": Probe(f"rewards in streaks of {STREAK} games: Q = 0.5, their mean", StreakEnv, 1,
+                     ((0.0, 0, 0.5),)),
+    # Q(0) = 0 is not checked: its target is ±γ at random, so after 300 steps it still wanders
+    # by about ±0.3 around 0 with the project's code (measured); Q(±1) is what the bug moves.
+    "split": Probe("a coin-flip split: Q(±1) = ±1 after a random step", SplitEnv, 1,
+                   ((1.0, 0, 1.0), (-1.0, 0, -1.0))),
+    "long-game": Probe("a 5-step game paying ±1 a step: Q(last) = (−1, +1), and played", LongGameEnv, 2,
+                       ((1.0, 0, -1.0), (1.0, 1, 1.0)), plays=True),
+}
 
 
 def probe_config(steps: int, **overrides: Any):
@@ -116,8 +187,8 @@ def run_probe(probe: Probe, steps: int = STEPS, **overrides: Any) -> tuple[bool,
     env = probe.make()
     agent = AgentDQN(config, (1,), probe.n_actions, device="cpu")
     buffer = build_replay_buffer(config, (1,))
-    rewards = [event.total_reward for event in agent.train(env, buffer, steps=steps)
-               if isinstance(event, EpisodeEvent)]
+    games = [(event.total_reward, event.length) for event in agent.train(env, buffer, steps=steps)
+             if isinstance(event, EpisodeEvent)]
     worst, worst_line = 0.0, ""
     for obs, action, want in probe.expect:
         q = agent.q_values(np.array([obs], dtype=np.float32))
@@ -130,21 +201,34 @@ def run_probe(probe: Probe, steps: int = STEPS, **overrides: Any) -> tuple[bool,
     if worst > TOLERANCE:
         return False, f"{worst_line} after {steps} steps (tolerance {TOLERANCE})"
     if probe.plays:
-        recent = rewards[-PLAY_WINDOW:]
-        earned = float(np.mean(recent)) if recent else 0.0
+        earned, played = _earned(games)
         if earned < PLAY_MIN:
-            return False, (f"the Q-values are right, but the agent's own games earned {earned:.2f} on "
-                           f"average over its last {len(recent)} (at ε = {config.epsilon_min:g} a "
-                           f"right ε-greedy earns {1 - config.epsilon_min:.1f}; at least {PLAY_MIN})")
-        worst_line += f"; its last {len(recent)} games earned {earned:.2f} on average"
+            return False, (f"the Q-values are right, but the agent's own games earned {earned:.2f} a "
+                           f"step on average over its last {played} steps (at ε = {config.epsilon_min:g} "
+                           f"a right ε-greedy earns {1 - config.epsilon_min:.1f}; at least {PLAY_MIN})")
+        worst_line += f"; its last {played} steps earned {earned:.2f} on average"
     return True, f"{worst_line} (within {TOLERANCE})"
 
 
-def run_level2(overrides: dict[str, Any] | None = None) -> Iterator[Any]:
+def _earned(games: list[tuple[float, int]]) -> tuple[float, int]:
+    """The mean reward a step over the last games covering `PLAY_WINDOW` steps (and how many)."""
+    total, steps = 0.0, 0
+    for reward, length in reversed(games):
+        if steps >= PLAY_WINDOW:
+            break
+        total, steps = total + reward, steps + length
+    return (total / steps if steps else 0.0), steps
+
+
+def probes_for(extra: tuple[str, ...] = ()) -> tuple[Probe, ...]:
+    return PROBES + tuple(EXTRA_PROBES[name] for name in extra)
+
+
+def run_level2(overrides: dict[str, Any] | None = None, extra: tuple[str, ...] = ()) -> Iterator[Any]:
     """One CaseResult per probe, with whatever function the child has plugged into dqn."""
     from palace.workshop.level1 import CaseResult, where_raised
 
-    for probe in PROBES:
+    for probe in probes_for(extra):
         started = time.perf_counter()
         try:
             ok, line = run_probe(probe, **(overrides or {}))

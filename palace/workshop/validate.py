@@ -56,12 +56,12 @@ def run_trusted(exercise: Exercise, text: str, level: int, *, expected: list[Any
     if level == 1:
         return list(run_level1(exercise.function, real_function(exercise.function), fn,
                                expected=expected, stop_at_failure=stop_at_failure))
-    overrides = get_family(exercise.function).probe_overrides
+    family = get_family(exercise.function)
     with plugged(exercise, fn):
         if level == 2:
             from palace.workshop.probes import run_level2
 
-            return list(run_level2(overrides))
+            return list(run_level2(family.probe_overrides, family.extra_probes))
         from palace.workshop.cartpole import run_level3
 
         return list(run_level3(lambda event: None, f"<{exercise.id}>"))

@@ -9,7 +9,9 @@ A *family* is keyed by the function's reference ("dqn.agent:AgentDQN._sample_tar
   plugged in the check's child process; `palace check` and the tests plug the exercise's own
   reference and starting code (project code) and undo it afterwards;
 - `probe_overrides`: config values the probes need for the function to matter (a soft τ for the
-  soft sync, say).
+  soft sync, say);
+- `extra_probes`: names in `palace.workshop.probes.EXTRA_PROBES` run after the five probes, for
+  a function whose realistic bug those five cannot see (rewards in streaks for the sampler).
 
 One module per part of dqn registers its families (`preprocessing`, `network`, `agent`,
 `agent_init` (the constructor), `replay`, `schedules`); adding a function to the Workshop is one entry in one of them.
@@ -39,18 +41,19 @@ class Family:
     cases: Callable[[], list[Case]]
     plug: Callable[[Callable[..., Any]], Callable[[], None]] | None = None
     probe_overrides: dict[str, Any] = field(default_factory=dict)
+    extra_probes: tuple[str, ...] = ()
 
 
 _FAMILIES: dict[str, Family] = {}
 
 
 def family(function: str, *, plug: Callable[[Callable[..., Any]], Callable[[], None]] | None = None,
-           probe_overrides: dict[str, Any] | None = None) -> Callable:
+           probe_overrides: dict[str, Any] | None = None, extra_probes: tuple[str, ...] = ()) -> Callable:
     """Decorator: register `cases` (a function returning the level-1 cases) for `function`."""
     def register(cases: Callable[[], list[Case]]) -> Callable[[], list[Case]]:
         if function in _FAMILIES:
             raise ValueError(f"workshop family {function!r} registered twice")
-        _FAMILIES[function] = Family(function, cases, plug, dict(probe_overrides or {}))
+        _FAMILIES[function] = Family(function, cases, plug, dict(probe_overrides or {}), tuple(extra_probes))
         return cases
     return register
 

@@ -66,7 +66,7 @@ def _named(out: Any) -> Any:
 
 
 @family("dqn.agent:AgentDQN._sample_targets",
-        plug=patch_method(AgentDQN, "_sample_targets"))
+        plug=patch_method(AgentDQN, "_sample_targets"), extra_probes=("split",))
 def sample_targets_cases() -> list[Case]:
     def on(seed: int, done_share: float = 0.3, **overrides: Any):
         def run(fn):
@@ -211,7 +211,8 @@ def select_action_cases() -> list[Case]:
 
 
 # ---------------------------------------------------------------- ε decay
-@family("dqn.agent:AgentDQN._reduce_epsilon", plug=patch_method(AgentDQN, "_reduce_epsilon"))
+@family("dqn.agent:AgentDQN._reduce_epsilon", plug=patch_method(AgentDQN, "_reduce_epsilon"),
+        extra_probes=("long-game",))
 def reduce_epsilon_cases() -> list[Case]:
     def on(epsilon: float, step: int, episode: int, **overrides: Any):
         def run(fn):

@@ -41,7 +41,7 @@ def _positions_check(size: int, count: int, batch: int, draws: int):
 
 
 @family("dqn.replay:ReplayBuffer._sample_positions",
-        plug=patch_method(ReplayBuffer, "_sample_positions"))
+        plug=patch_method(ReplayBuffer, "_sample_positions"), extra_probes=("streaks",))
 def sample_positions_cases() -> list[Case]:
     def draw(size: int, count: int, batch: int, draws: int, pos: int | None = None):
         def run(fn):

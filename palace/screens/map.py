@@ -93,8 +93,36 @@ class FittedText(Static):
         self.update(escape(fit_text(self.full_text, event.size.width, event.size.height)))
 
 
+def objects_line(count: int, workshop: tuple[int, int] | None, width: int) -> str:
+    """'10 objects · workshop 2/5' (exercises passed once), '10 objects · ⚒ 2/5' when narrow."""
+    from palace.workshop.progress import workshop_mark
+
+    line = f"{count} object{'s' if count != 1 else ''}"
+    for short in (False, True):
+        mark = workshop_mark(workshop, short=short)
+        if mark and len(f"{line} · {mark}") <= width:
+            return f"{line} · {mark}"
+    return line
+
+
+class ObjectsLine(Static):
+    """The room's object count and, where it has exercises, how many have passed."""
+
+    def __init__(self, count: int, **kwargs: Any) -> None:
+        super().__init__(objects_line(count, None, 0), **kwargs)
+        self.count = count
+        self.workshop: tuple[int, int] | None = None
+
+    def show(self, workshop: tuple[int, int] | None) -> None:
+        self.workshop = workshop
+        self.update(escape(objects_line(self.count, workshop, self.size.width)))
+
+    def on_resize(self, event: Resize) -> None:
+        self.update(escape(objects_line(self.count, self.workshop, event.size.width)))
+
+
 class RoomBox(Vertical, can_focus=True):
-    """One room on the map: number, name, topic, objects, review progress."""
+    """One room on the map: number, name, topic, objects (and Workshop passes), review progress."""
 
     def __init__(self, room: Any) -> None:
         super().__init__(id=f"room-{room.number}", classes="room-box")
@@ -104,11 +132,14 @@ class RoomBox(Vertical, can_focus=True):
     def compose(self) -> ComposeResult:
         count = len(self.room.cards)
         yield FittedText(self.room.topic, classes="topic")
-        yield Static(f"{count} object{'s' if count != 1 else ''}", classes="objects")
+        yield ObjectsLine(count, classes="objects")
         yield Static(progress_line(None), classes="progress")
 
     def show_progress(self, progress: Any | None) -> None:
         self.query_one(".progress", Static).update(progress_line(progress))
+
+    def show_workshop(self, workshop: tuple[int, int] | None) -> None:
+        self.query_one(ObjectsLine).show(workshop)
 
     def on_click(self, event: Click) -> None:
         self.app.open_room(self.room.id)
@@ -213,10 +244,21 @@ class MapScreen(Screen):
             )
             return
         self.app.call_from_thread(self._show_progress, progress)
+        try:
+            from palace.workshop.progress import workshop_counts
+
+            by_room, _ = workshop_counts(self.app.palace)
+        except Exception:  # noqa: BLE001 - the map shows the object count without it
+            return
+        self.app.call_from_thread(self._show_workshop, by_room)
 
     def _show_progress(self, progress: dict[str, Any]) -> None:
         for box in self.query(RoomBox):
             box.show_progress(progress.get(box.room.id))
+
+    def _show_workshop(self, by_room: dict[str, tuple[int, int]]) -> None:
+        for box in self.query(RoomBox):
+            box.show_workshop(by_room.get(box.room.id))
 
     # -- actions ---------------------------------------------------------------------------
 

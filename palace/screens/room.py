@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Vertical, VerticalScroll
@@ -49,10 +50,8 @@ class RoomScreen(Screen):
                 yield Markdown(room.intro)
             count = len(room.cards)
             yield Static(f"[b]Objects in this room[/b] ({count}) — Enter opens one", id="objects-title")
-            options = [
-                Option(escape(f"{i}. {card.object} — {card.concept}"), id=card.id)
-                for i, card in enumerate(room.cards, 1)
-            ]
+            options = [Option(escape(object_line(i, card)), id=card.id)
+                       for i, card in enumerate(room.cards, 1)]
             yield OptionList(*options, id="objects")
             # For the command line: `palace review CARD`, `palace demo ROOM NAME`
             yield Static("", id="object-ids")
@@ -72,6 +71,28 @@ class RoomScreen(Screen):
         objects.focus()
         if objects.option_count:
             objects.highlighted = 0
+
+    def on_screen_resume(self) -> None:
+        # Shown first, or back from a card whose Workshop may have passed an exercise; after
+        # the paint: the list is drawn without the review database.
+        self.call_after_refresh(self.load_workshop)
+
+    @work(thread=True, exclusive=True, group="room-workshop")
+    def load_workshop(self) -> None:
+        """Each card's Workshop passes, read from the review database off the UI thread."""
+        try:
+            from palace.workshop.progress import workshop_counts
+
+            _, by_card = workshop_counts(self.app.palace)
+        except Exception:  # noqa: BLE001 - the list keeps its plain lines without them
+            return
+        self.app.call_from_thread(self._show_workshop, by_card)
+
+    def _show_workshop(self, by_card: dict[str, tuple[int, int]]) -> None:
+        objects = self.query_one("#objects", OptionList)
+        for i, card in enumerate(self.room.cards, 1):
+            if card.id in by_card:
+                objects.replace_option_prompt(card.id, escape(object_line(i, card, by_card[card.id])))
 
     def on_option_list_option_highlighted(self, event: OptionList.OptionHighlighted) -> None:
         self.query_one("#object-ids", Static).update(escape(object_ids_line(
@@ -101,6 +122,14 @@ class RoomScreen(Screen):
 
     def action_back(self) -> None:
         self.app.pop_screen()
+
+
+def object_line(number: int, card: Any, workshop: tuple[int, int] | None = None) -> str:
+    """'3. Kaa the fat snake — the replay buffer · workshop 1/2' (exercises passed once)."""
+    from palace.workshop.progress import workshop_mark
+
+    mark = workshop_mark(workshop)
+    return f"{number}. {card.object} — {card.concept}" + (f" · {mark}" if mark else "")
 
 
 def object_ids_line(card: Any, room: Any) -> str:

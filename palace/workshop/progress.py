@@ -226,3 +226,33 @@ def passed_by_card(palace: Any, conn: sqlite3.Connection) -> dict[str, tuple[int
         done, total = result.get(exercise.card, (0, 0))
         result[exercise.card] = (done + (exercise.id in passed), total + 1)
     return result
+
+
+def passed_by_room(palace: Any, conn: sqlite3.Connection) -> dict[str, tuple[int, int]]:
+    """room id → (exercises passed at least once, exercises) for every room with exercises."""
+    passed = passed_ids(conn)
+    result: dict[str, tuple[int, int]] = {}
+    for exercise in exercises_of(palace):
+        done, total = result.get(exercise.room, (0, 0))
+        result[exercise.room] = (done + (exercise.id in passed), total + 1)
+    return result
+
+
+def workshop_counts(palace: Any) -> tuple[dict[str, tuple[int, int]], dict[str, tuple[int, int]]]:
+    """(passed_by_room, passed_by_card) from one connection, for the map and the room screens."""
+    from palace.review import store
+
+    conn = store.connect()
+    try:
+        return passed_by_room(palace, conn), passed_by_card(palace, conn)
+    finally:
+        conn.close()
+
+
+def workshop_mark(counts: tuple[int, int] | None, short: bool = False) -> str:
+    """'workshop 2/5' ('⚒ 2/5' when short), ✓ after it once all have passed; '' without any."""
+    if not counts or not counts[1]:
+        return ""
+    done, total = counts
+    text = f"{'⚒' if short else 'workshop'} {done}/{total}"
+    return text + (" ✓" if done == total else "")

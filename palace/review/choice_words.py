@@ -39,7 +39,7 @@ upon about would will can could should may might must has have had any some s t"
 _NEGATIONS = frozenset({"not", "no", "never", "none", "without", "nor", "nothing", "neither"})
 _SCOPE_ENDS = frozenset({"but", "so", "because", "since", "while", "whereas", "yet", "and",
                          "only"})
-_SCOPE_WORDS = 3  # a negation rules out at most this many content words after it
+_SCOPE_WORDS = 6  # a negation rules out at most this many content words after it
 
 # Synonyms, by Snowball stem: each maps to the first of its group.
 _SYNONYMS = {stem: group[0] for group in (
@@ -91,9 +91,12 @@ def words(text: str) -> Words:
     positive: set[str] = set()
     negated: set[str] = set()
     scope = 0
+    ruled_out = 0  # words the current negation has ruled out so far
     for m in _TOKEN.finditer(text):
         if m.group("break"):
-            scope = 0
+            # 'not (terminated or truncated)': an opening bracket right after it keeps the scope
+            if m.group("break") != "(" or ruled_out:
+                scope = 0
             continue
         found: list[str] = []
         if m.group("times"):
@@ -105,10 +108,10 @@ def words(text: str) -> Words:
             word = m.group("word")
             if word in _NEGATIONS:
                 positive.add("not")
-                scope = _SCOPE_WORDS
+                scope, ruled_out = _SCOPE_WORDS, 0
                 continue
-            if word in _SCOPE_ENDS:
-                scope = 0
+            if word in _SCOPE_ENDS and ruled_out:
+                scope = 0  # 'not random but greedy'; 'not because …' still negates what follows
             if word in _SCALE_WORDS:
                 found = [f"#{_SCALE_WORDS[word]:g}"]
             elif word not in _STOP:
@@ -118,6 +121,7 @@ def words(text: str) -> Words:
             if scope > 0:
                 negated.add(token)
                 scope -= 1
+                ruled_out += 1
             else:
                 positive.add(token)
     return Words(frozenset(positive), frozenset(negated - positive))

@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from palace.review import choice_words
 from palace.review.answers import (  # noqa: F401 - re-exported: graders.clean etc.
     CLOSE_RATIO,
     MAX_ANSWER_CHARS,
@@ -393,7 +394,8 @@ def _option_by_words(typed: str, options: Sequence[str]) -> int | None:
     scores = []
     for option in options:
         own = set(key_words(option).split())
-        fair = negations <= len(_NEGATION.findall(normalise_text(option)))
+        fair = negations <= len(_NEGATION.findall(normalise_text(option))) and not (
+            choice_words.words(typed).negated & choice_words.words(option).positive)
         scores.append(sum(word in own for word in words) / len(words) if fair else 0.0)
     best = max(range(len(options)), key=scores.__getitem__)
     rest = max((score for i, score in enumerate(scores) if i != best), default=0.0)

@@ -4,14 +4,16 @@ For every exercise (or those named), checks the reference (the project's own cod
 starting file through the real runner (a child process per check, as `palace workshop check`
 does) and prints each check's wall time, the verdict, and the first failing case of the start.
 
-    python bench/workshop.py                       # levels 1 and 2 of every exercise
+    python bench/workshop.py                       # levels 1+2 as one check per exercise
     python bench/workshop.py --level 3             # level 3 (CartPole) of the level-3 exercises
     python bench/workshop.py st-done-missing dc-gather-dim --level 1 --level 2 --level 3
-    python bench/workshop.py --together            # levels 1+2 as one check, as the learner runs it
 
-Ends with one summary line per level (checks, median and slowest wall time, against the issue's
-targets: levels 1-2 under 5 s, level 3 under 60 s) and one line for the whole run, with the
-load average, since a busy machine makes every figure larger.
+With no --level, each exercise's levels 1 and 2 (those it declares) run as one check, the way
+`palace workshop check ID` runs them: the time per exercise is that check's wall time, child
+start and imports included, with the reference (the project's code) in the file; `--level N`
+times one level alone. Ends with one summary line per level (checks, min / median / max wall
+time, against the issue's targets: levels 1-2 under 5 s, level 3 under 60 s) and one line for
+the whole run, with the load average, since a busy machine makes every figure larger.
 Exit code 1 when a reference fails or a starting file passes a level it declares.
 """
 
@@ -32,8 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("exercises", nargs="*", help="exercise ids (default: all)")
     parser.add_argument("--level", type=int, action="append", choices=(1, 2, 3))
     parser.add_argument("--together", action="store_true",
-                        help="check levels 1 and 2 in one child, as `palace workshop check` does")
+                        help="(the default without --level) levels 1 and 2 in one check")
     args = parser.parse_args(argv)
+    together = args.together or not args.level
     levels = sorted(set(args.level or [1, 2]))
     started = time.perf_counter()
     os.environ["PALACE_HOME"] = tempfile.mkdtemp(prefix="bench-workshop-")
@@ -50,10 +53,10 @@ def main(argv: list[str] | None = None) -> int:
     times: dict[int, list[float]] = {}
     for exercise in exercises:
         runs = [(level,) for level in levels if level in exercise.levels]
-        if args.together:
+        if together:
             runs = [tuple(n for n in exercise.levels if n in (1, 2))]
         for run_levels in runs:
-            level = 12 if len(run_levels) > 1 else run_levels[0]
+            level = 12 if together else run_levels[0]
             path = ensure_file(exercise)
             start_report = run_check(exercise, path, run_levels)
             write_file(path, reference_code(exercise))
@@ -72,9 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     for level, seconds in sorted(times.items()):
         target = TARGETS[level]
         slow = sum(t > target for t in seconds)
-        print(f"summary level {'1+2' if level == 12 else level}: {len(seconds)} reference checks, median "
-              f"{statistics.median(seconds):.1f} s, slowest {max(seconds):.1f} s; {slow} over the "
-              f"issue's {target:g} s", flush=True)
+        print(f"summary level {'1+2' if level == 12 else level}: {len(seconds)} reference checks, "
+              f"min {min(seconds):.1f} s, median {statistics.median(seconds):.1f} s, max "
+              f"{max(seconds):.1f} s; {slow} over the issue's {target:g} s", flush=True)
     print(f"summary: {sum(len(t) for t in times.values()) * 2} checks in {time.perf_counter() - started:.0f} s, "
           f"{bad} wrong verdict(s); load average {os.getloadavg()[0]:.1f} at the end; "
           f"{time.strftime('%H:%M UTC', time.gmtime())}")

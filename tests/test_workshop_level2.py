@@ -99,3 +99,22 @@ def test_the_agent_must_play_what_it_learned():
     assert not ok and "the Q-values are right" in line, line
     earned = float(line.split("earned ")[1].split(" ")[0])
     assert 0.0 < earned < 0.4
+
+
+def test_probes_forked_over_two_workers_give_the_same_verdicts_in_order():
+    """The check's child runs the probes in two forked workers: the plugged function travels
+    with the fork, and each probe, seeded as alone, says exactly what it says in one process."""
+    from palace.workshop.model import find_exercise
+    from palace.workshop.probes import run_level2
+    from palace.workshop.validate import load_code, plugged
+
+    exercise = find_exercise("ss-epsilon-stuck")
+    family = get_family(exercise.function)
+    with plugged(exercise, load_code(exercise, start_code(exercise))):
+        alone = list(run_level2(family.probe_overrides, family.extra_probes))
+        forked = list(run_level2(family.probe_overrides, family.extra_probes, workers=2))
+
+    def said(results):
+        return [(r.name.rsplit(" (", 1)[0], r.ok, r.message) for r in results]
+    assert said(forked) == said(alone)
+    assert [ok for _, ok, _ in said(alone)] == [True] * len(PROBES) + [False]  # the long game

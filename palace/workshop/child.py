@@ -110,7 +110,8 @@ def main(argv: list[str]) -> int:
             if family.plug is None:
                 continue
             family.plug(learner)
-            results = probes.run_level2(family.probe_overrides, family.extra_probes)
+            results = probes.run_level2(family.probe_overrides, family.extra_probes,
+                                        workers=min(2, len(os.sched_getaffinity(0))))
         else:
             from palace.workshop.cartpole import run_level3
 

@@ -36,6 +36,7 @@ that bug:
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -224,18 +225,51 @@ def probes_for(extra: tuple[str, ...] = ()) -> tuple[Probe, ...]:
     return PROBES + tuple(EXTRA_PROBES[name] for name in extra)
 
 
-def run_level2(overrides: dict[str, Any] | None = None, extra: tuple[str, ...] = ()) -> Iterator[Any]:
-    """One CaseResult per probe, with whatever function the child has plugged into dqn."""
-    from palace.workshop.level1 import CaseResult, where_raised
+def _one(probe: Probe, overrides: dict[str, Any]) -> tuple[bool, str, float]:
+    started = time.perf_counter()
+    try:
+        ok, line = run_probe(probe, **overrides)
+    except Exception as exc:  # noqa: BLE001 - the learner's code runs inside the agent
+        from palace.workshop.level1 import where_raised
 
-    for probe in probes_for(extra):
-        started = time.perf_counter()
-        try:
-            ok, line = run_probe(probe, **(overrides or {}))
-        except Exception as exc:  # noqa: BLE001 - the learner's code runs inside the agent
-            message = (str(exc).splitlines() or [""])[0][:160]
-            ok, line = False, f"training raised {type(exc).__name__}: {message}{where_raised(exc, _LEARNER[0])}"
-        yield CaseResult(2, f"{probe.name} ({time.perf_counter() - started:.1f} s)", ok, "" if ok else line)
+        message = (str(exc).splitlines() or [""])[0][:160]
+        ok, line = False, f"training raised {type(exc).__name__}: {message}{where_raised(exc, _LEARNER[0])}"
+    return ok, line, time.perf_counter() - started
+
+
+_JOB: list[Any] = []  # (probes, overrides) for the forked workers of run_level2
+
+
+def _forked(index: int) -> tuple[bool, str, float]:
+    import torch
+
+    torch.set_num_threads(1)
+    probes, overrides = _JOB[0]
+    return _one(probes[index], overrides)
+
+
+def run_level2(overrides: dict[str, Any] | None = None, extra: tuple[str, ...] = (),
+               workers: int = 1) -> Iterator[Any]:
+    """One CaseResult per probe, with whatever function the child has plugged into dqn.
+
+    With `workers` > 1 (the check's child process, on a machine with that many cores) the
+    probes run in forked copies of this process, the plugged function included, each seeded
+    as alone: the same verdicts, in the same order, in about 1/workers of the time."""
+    from palace.workshop.level1 import CaseResult
+
+    probes, overrides = probes_for(extra), dict(overrides or {})
+    if workers > 1 and len(probes) > 1 and hasattr(os, "fork"):
+        import multiprocessing
+
+        _JOB[:] = [(probes, overrides)]
+        with multiprocessing.get_context("fork").Pool(min(workers, len(probes))) as pool:
+            for probe, (ok, line, seconds) in zip(probes, pool.imap(_forked, range(len(probes))),
+                                                  strict=True):
+                yield CaseResult(2, f"{probe.name} ({seconds:.1f} s)", ok, "" if ok else line)
+        return
+    for probe in probes:
+        ok, line, seconds = _one(probe, overrides)
+        yield CaseResult(2, f"{probe.name} ({seconds:.1f} s)", ok, "" if ok else line)
 
 
 _LEARNER: list[str | None] = [None]  # the learner's file, for line numbers in tracebacks

@@ -38,7 +38,7 @@ def main() -> int:
             for want in ("right", "wrong", "close", "ask"):
                 merged.setdefault(want, []).extend(case.get(want, []))
     counts = {"right": 0, "right rejected": 0, "wrong": 0, "wrong accepted": 0, "wrong close": 0,
-              "close": 0, "close missed": 0}
+              "close": 0, "close missed": 0, "ask": 0, "ask missed": 0}
     for prompt in palace.prompts():
         case = cases.get(prompt.id)
         if case is None:
@@ -51,11 +51,13 @@ def main() -> int:
             from palace.live_code import compute_prediction
 
             context = {"expected_value": compute_prediction(prompt)}
-        for want in ("right", "wrong", "close"):
+        for want in ("right", "wrong", "close", "ask"):
             for text in case[want]:
                 try:
                     got = graders.grade(prompt, text, **context).verdict
-                except Exception as exc:  # AskAgain (not in older graders) or a grader bug
+                except getattr(graders, "AskAgain", ()):  # older graders have none
+                    got = "ask"
+                except Exception as exc:  # a grader bug (or an older grader's own exception)
                     got = type(exc).__name__
                 counts[want] += 1
                 unfair = got != want
@@ -67,6 +69,8 @@ def main() -> int:
                     counts["wrong close"] += 1
                 elif want == "close" and got != "close":
                     counts["close missed"] += 1
+                elif want == "ask" and got != "ask":
+                    counts["ask missed"] += 1
                 if unfair and show:
                     print(f"{prompt.id}: {text!r} should be {want}, graded {got}")
     right, wrong = counts["right"], counts["wrong"]
@@ -76,6 +80,7 @@ def main() -> int:
     print(f"wrong answers accepted: {counts['wrong accepted']}; "
           f"given a close: {counts['wrong close']}")
     print(f"spelling slips not graded close: {counts['close missed']} of {counts['close']}")
+    print(f"unclear answers not asked again: {counts['ask missed']} of {counts['ask']}")
     return 0
 
 

@@ -54,6 +54,8 @@ CASES = [  # (where in the document, the value, words the one-line error must ho
     ("settings", {"desired_retention": "2.5"}, "settings.desired_retention: '2.5' is outside"),
     ("settings", ["new_limit", 5], "settings: expected an object of settings"),
     ("settings", {"theme": "dark"}, "settings.theme: unknown setting"),
+    ("settings", {"flip": "recall,poetry"}, "settings.flip: 'recall,poetry' is not 'all' or prompt kinds"),
+    ("settings", {"flip": 1}, "settings.flip: expected str"),
     ("settings", {"new_limit": 5}, "settings.new_limit: expected str"),
     ("version", "1", "export version '1'"),
     ("version", True, "export version True"),

@@ -12,7 +12,7 @@ from test_review_fixtures import make_palace
 
 from palace import cli, paths
 from palace.errors import PalaceError
-from palace.review import scheduler, store
+from palace.review import flip, scheduler, store
 from palace.review.transfer import export_anki, export_json, import_json
 
 
@@ -36,6 +36,7 @@ def test_export_import_round_trip_into_a_fresh_home(tmp_path):
     conn = store.connect()
     _rate_some(conn, "a")
     scheduler.set_new_limit(conn, 9)
+    flip.save(conn, frozenset({"order", "recall"}))  # a saved `palace review --flip order,recall`
     expected = _history(conn)
     backup = tmp_path / "backup.json"
     assert export_json(conn, backup) == (3, 6)
@@ -47,6 +48,7 @@ def test_export_import_round_trip_into_a_fresh_home(tmp_path):
     assert (result.reviews_added, result.reviews_known, result.states_updated) == (6, 0, 3)
     assert _history(fresh) == expected
     assert scheduler.new_limit(fresh) == 9
+    assert flip.load(fresh) == frozenset({"order", "recall"})
     again = import_json(fresh, backup)  # importing twice duplicates nothing
     assert (again.reviews_added, again.reviews_known, again.states_updated) == (0, 6, 0)
     assert _history(fresh) == expected

@@ -67,6 +67,7 @@ SETTINGS = {"new_limit": (int, 0, 1000), "desired_retention": (float, 0.7, 0.99)
 # Bookkeeping of one data folder (where its old exercises/progress.json was copied from): not
 # exported, and skipped when an export made before this rule carries it.
 LOCAL_SETTINGS = {"workshop_progress_json_imported"}
+FLIP_SETTING = "flip"  # palace.review.flip.SETTING: which kinds review as flip cards
 
 
 def _check(where: str, value: Any, kind: type | tuple[type, ...], optional: bool = False) -> Any:
@@ -145,6 +146,18 @@ def _refuse_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a number JSON allows")
 
 
+def _flip_value(where: str, text: str) -> str:
+    """The saved flip choice, refused unless it is '', 'all' or known kinds' names."""
+    from palace.review import kinds
+
+    names = [part.strip() for part in text.lower().split(",")] if text.strip() else []
+    unknown = [name for name in names if name not in kinds.names() and name != "all"]
+    if unknown or ("all" in names and len(names) > 1):
+        raise PalaceError(f"{where}: {_short(text)} is not 'all' or prompt kinds "
+                          f"({', '.join(kinds.names())})")
+    return ",".join(names)
+
+
 def _settings(name: str, raw: Any) -> list[tuple[str, str]]:
     if raw is None:
         return []
@@ -155,10 +168,14 @@ def _settings(name: str, raw: Any) -> list[tuple[str, str]]:
         where = f"{name}: settings.{key}"
         if key in LOCAL_SETTINGS:
             continue
-        if key not in SETTINGS:
-            raise PalaceError(f"{where}: unknown setting (known: {', '.join(SETTINGS)})")
-        kind, low, high = SETTINGS[key]
+        if key not in SETTINGS and key != FLIP_SETTING:
+            known = ", ".join([*SETTINGS, FLIP_SETTING])
+            raise PalaceError(f"{where}: unknown setting (known: {known})")
         text = _check(where, value, str)
+        if key == FLIP_SETTING:  # '' (typed answers), 'all', or kinds: 'order,recall'
+            settings.append((key, _flip_value(where, text)))
+            continue
+        kind, low, high = SETTINGS[key]
         try:
             number = kind(text)
         except ValueError:

@@ -70,7 +70,10 @@ async def test_run_key_runs_the_demo_and_draws_every_block(app):
         assert plot.series.lines["epsilon"][0] == 1.0
         frame = results.query_one(FrameView)
         top = frame.render_line(0)
-        reds = [s for s in top if s.text.strip() and s.style.color.get_truecolor() == (255, 0, 0)]
+        # A cell's upper pixel: the colour of its `▀`, or the background of a space (a cell whose
+        # two pixels share one colour is drawn as a space on that colour).
+        uppers = [(s.style.color if s.text.strip() else s.style.bgcolor) for s in top]
+        reds = [c for c in uppers if c is not None and c.get_truecolor() == (255, 0, 0)]
         assert reds, "the upper half of the picture is red"
 
 

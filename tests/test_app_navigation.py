@@ -110,11 +110,13 @@ async def test_walking_out_of_a_room_moves_the_room_behind_the_card_too(app):
         await pilot.press("1", "down", "enter")
         assert app.screen.card_id == "drawing-table.second"
         await pilot.press("n")
-        await pilot.pause()
+        await settle(app, pilot)  # the new card's live source and the rooms' marks load first
         assert app.screen.card_id == "drawing-compass.first"
         await pilot.press("escape")
+        await settle(app, pilot)
         assert isinstance(app.screen, RoomScreen) and app.screen.room_id == "drawing-compass"
         await pilot.press("escape")
+        await settle(app, pilot)
         assert isinstance(app.screen, MapScreen)
 
 

@@ -5,10 +5,10 @@
 
 `--ship` writes the run's `best` as `palace/agents/pong.pt` (weights only, half precision, via
 `palace export-agent`), copies `config.json`, `metrics.csv`, `eval.csv` and `metrics.png` to
-`palace/agents/pong-run/`, and adds the Stone Shaper's card about it
-(`bench/ship/shipped-agent-card.toml`) when the room does not have it yet, and the tests of the
-shipped agent (`bench/ship/test_shipped_agent.py` → `tests/`). Every figure the
-palace shows about the run is then computed from those files (palace/shipped.py).
+`palace/agents/pong-run/`. The Stone Shaper's card about the agent
+(`stone-shaper.living-statue`) and its tests (tests/test_shipped_agent.py) came with the first
+shipped agent and stay; every figure the palace shows about the run is computed from those files
+(palace/shipped.py), so a newer run ships by this command alone.
 """
 
 from __future__ import annotations
@@ -22,10 +22,6 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 RUN_FILES = ("config.json", "metrics.csv", "eval.csv", "metrics.png")
-CARD = ROOT / "bench" / "ship" / "shipped-agent-card.toml"
-ROOM = ROOT / "content" / "rooms" / "stone-shaper.toml"
-CARD_ID = 'id = "stone-shaper.living-statue"'
-TESTS = ROOT / "bench" / "ship" / "test_shipped_agent.py"
 
 
 def figures(run: Path) -> None:
@@ -68,13 +64,6 @@ def ship(run: Path, checkpoint: str) -> None:
     for name in RUN_FILES:
         shutil.copyfile(run / name, RUN_DIR / name)
         print(f"copied {name} ({(RUN_DIR / name).stat().st_size / 1e3:.0f} kB)")
-    room = ROOM.read_text(encoding="utf-8")
-    if CARD_ID not in room:
-        ROOM.write_text(room.rstrip("\n") + "\n" + CARD.read_text(encoding="utf-8"),
-                        encoding="utf-8")
-        print(f"added the card stone-shaper.living-statue to {ROOM.relative_to(ROOT)}")
-    shutil.copyfile(TESTS, ROOT / "tests" / TESTS.name)
-    print(f"copied the shipped agent's tests to tests/{TESTS.name}")
 
 
 def main() -> None:

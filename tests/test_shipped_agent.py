@@ -1,7 +1,7 @@
 """The Pong agent that ships with the palace: small, safe to load, installed with the wheel, and
 it beats Pong's built-in player.
 
-(bench/ship_pong.py --ship puts this file in tests/ together with the agent it tests.)
+(bench/ship_pong.py --ship replaces the agent; these tests stay and check whichever ships.)
 """
 
 from __future__ import annotations

@@ -8,6 +8,7 @@ from textual import work
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Vertical, VerticalScroll
+from textual.css.query import NoMatches
 from textual.markup import escape
 from textual.screen import Screen
 from textual.widgets import Footer, Header, Markdown, OptionList, Static
@@ -89,7 +90,14 @@ class RoomScreen(Screen):
         self.app.call_from_thread(self._show_workshop, by_card)
 
     def _show_workshop(self, by_card: dict[str, tuple[int, int]]) -> None:
-        objects = self.query_one("#objects", OptionList)
+        # The worker may finish after this room left the screen stack (`n` walked the card into
+        # the next room, which replaces this one): then there is nothing to mark.
+        if not self.is_attached:
+            return
+        try:
+            objects = self.query_one("#objects", OptionList)
+        except NoMatches:
+            return
         for i, card in enumerate(self.room.cards, 1):
             if card.id in by_card:
                 objects.replace_option_prompt(card.id, escape(object_line(i, card, by_card[card.id])))

@@ -1,0 +1,119 @@
+"""Grading a choice answer: the shown letter, the option's text or its unique start, a
+spelling slip of it, or the learner's own words for one option (choice_words.py)."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+from palace.review import choice_words
+from palace.review.answers import (
+    char_diff,
+    clean,
+    key_words,
+    normalise_text,
+    one_letter_typo,
+    spelling_slip,
+)
+from palace.review.choice_words import option_by_meaning
+from palace.review.text_grade import _ARTICLE, _NEGATION
+from palace.review.verdicts import AskAgain, Grade
+
+
+def option_letter(index: int) -> str:
+    return chr(ord("a") + index)
+
+
+_LETTER = re.compile(r"^\(?([a-z])\s*[).:]?$")
+_LETTER_PREFIX = re.compile(r"^\(?([a-z])\s*[).:]\s+")
+
+
+def grade_choice(options: Sequence[str], answer: str, given: str,
+                 option_order: Sequence[int] | None = None) -> Grade:
+    """The shown letter of the right option, or the option's text, or the unique start of it.
+
+    `option_order[k]` is the index (in `options`) of the option shown with letter k; the
+    expected answer is shown as 'c) text' in the shown letters. A letter that is not shown,
+    or text that names no option or several, raises AskAgain.
+    """
+    order = list(option_order) if option_order is not None else list(range(len(options)))
+    right_index = ord(answer.strip().lower()[:1] or "?") - ord("a")
+    right_text = options[right_index] if 0 <= right_index < len(options) else ""
+    right_shown = order.index(right_index) if right_index in order else right_index
+    shown = f"{option_letter(right_shown)}) {right_text}"
+    typed = clean(given).casefold().rstrip(".!")
+    letters = f"a–{option_letter(len(order) - 1)}"
+    if not typed:
+        return Grade("wrong", shown, "no answer")
+
+    def chosen(index: int) -> Grade:
+        if index == right_index:
+            return Grade("right", shown, credit=1.0)
+        return Grade("wrong", shown, f"you chose {option_letter(order.index(index))}) "
+                     f"{options[index]}")
+
+    texts = [normalise_text(option) for option in options]
+    typed_text = normalise_text(typed)
+    if typed_text in texts:  # an option's whole text (also a one-letter option)
+        return chosen(texts.index(typed_text))
+    compact = [text.replace(" ", "") for text in texts]  # 'requires_grad=False' spaced or not
+    if typed_text.replace(" ", "") in compact and len(typed_text) > 1:
+        return chosen(compact.index(typed_text.replace(" ", "")))
+    if m := _LETTER.match(typed):
+        k = ord(m.group(1)) - ord("a")
+        if 0 <= k < len(order):
+            return chosen(order[k])
+        raise AskAgain(f"{m.group(1)} is not one of the options: type {letters} or the start "
+                       "of an option")
+    if m := _LETTER_PREFIX.match(typed):  # 'b) the reward': the letter decides
+        k = ord(m.group(1)) - ord("a")
+        if 0 <= k < len(order):
+            return chosen(order[k])
+    bare = [_ARTICLE.sub("", text) for text in texts]  # 'reward' starts 'The reward'
+    typed_bare = _ARTICLE.sub("", typed_text)
+    starts = [i for i, text in enumerate(texts) if typed_text and text.startswith(typed_text)]
+    if not starts and typed_bare:
+        starts = [i for i, text in enumerate(bare) if text.startswith(typed_bare)]
+    if len(starts) == 1:
+        return chosen(starts[0])
+    if len(starts) > 1:
+        raise AskAgain(f"'{typed[:30]}' starts {len(starts)} options: type more, or {letters}")
+    slips = [i for i, text in enumerate(texts) if spelling_slip(typed_text, text)]
+    if len(slips) == 1:
+        if slips[0] == right_index and one_letter_typo(typed_text, texts[right_index]):
+            return Grade("right", shown, f"spelled {texts[right_index]}", 1.0,
+                         char_diff(typed_text, texts[right_index]))
+        if slips[0] == right_index:
+            return Grade("close", shown, "a spelling slip", 0.5,
+                         char_diff(typed_text, texts[right_index]))
+        return chosen(slips[0])
+    if (index := _option_by_words(typed, options)) is not None:
+        return chosen(index)
+    if (index := option_by_meaning(typed, options)) is not None:
+        return chosen(index)  # the learner's own words for one option (choice_words.py)
+    raise AskAgain(f"that names no option: type {letters} or the start of an option")
+
+
+def _option_by_words(typed: str, options: Sequence[str]) -> int | None:
+    """The one option a learner's own shortening of it names ('nobody labels the right
+    action, only a delayed reward'): at least 3/4 of the typed key words (two or more) are
+    that option's, a quarter more than of any other option's; a negation the option does
+    not have never names it."""
+    words = set(key_words(typed).split())
+    if len(words) < 2:
+        return None
+    negations = len(_NEGATION.findall(normalise_text(typed)))
+    scores = []
+    for option in options:
+        own = set(key_words(option).split())
+        fair = negations <= len(_NEGATION.findall(normalise_text(option))) and not (
+            choice_words.words(typed).negated & choice_words.words(option).positive)
+        scores.append(sum(word in own for word in words) / len(words) if fair else 0.0)
+    best = max(range(len(options)), key=scores.__getitem__)
+    rest = max((score for i, score in enumerate(scores) if i != best), default=0.0)
+    if scores[best] >= 0.75 and scores[best] - rest >= 0.25:
+        return best
+    # a short option said with one word more ('the done flag' for 'done'), inside no other
+    inside = [i for i, option in enumerate(options) if (own := set(key_words(option).split()))
+              and own <= words and len(words - own) <= 1 and scores[i] > 0]
+    return inside[0] if len(inside) == 1 else None

@@ -1,0 +1,83 @@
+"""Grading a major-system peg: a word for a number, or the number of the palace's word."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+
+from palace.review.answers import char_diff, clean, normalise_text, spelling_slip
+from palace.review.numbers import digit_words, read_number
+from palace.review.verdicts import Grade
+
+_ARTICLES = {"the", "a", "an", "some", "two", "big", "my"}
+_VOWELS = set("aeiouy")
+
+
+def _peg_words(text: str) -> list[str]:
+    words = re.findall(r"[^\W\d_]+", clean(text).casefold())
+    return [w for w in words if w not in _ARTICLES] or words
+
+
+def grade_peg(
+    number: str,
+    direction: str,
+    palace_word: str,
+    given: str,
+    word_to_number: Callable[[str], str],
+    story_words: frozenset[str] = frozenset(),
+) -> Grade:
+    """Major-system pegs. to_word: any real word whose consonants spell the number is right
+    ('the fire', 'fire.'), and so are the story's own words for it (`story_words`: "two MOONS
+    (32)" makes 'moons' right for 32, though its s spells a 0); any other plural spells its s
+    ('shoes' is 60, not 6). Bare consonants such as 'fr' are not words. to_number: the digits
+    of the palace's word, exactly ('01' ≠ '1')."""
+    if direction == "to_number":
+        typed = "".join(clean(given).split()).rstrip(".!%")  # '20 %' for the fill percentage
+        typed = digit_words(clean(given)) or typed  # 'zero zero', 'double zero' for 00
+        if not typed:
+            return Grade("wrong", number, "no answer")
+        if typed == number:
+            return Grade("right", number, credit=1.0)
+        spelled = read_number(clean(given))
+        if typed.isdigit() and len(typed) < 6 and int(typed) == int(number):
+            return Grade("wrong", number, f"{typed} and {number} are different pegs")
+        if spelled is not None and not typed.isdigit() and spelled.value == int(number) \
+                and (len(number) == 1 or not number.startswith("0")):
+            return Grade("right", number, credit=1.0)  # 'four' for 4, 'eighty-four' for 84
+        return Grade("wrong", number, f"{palace_word} spells {number}")
+    shown = palace_word
+    words = _peg_words(given)
+    if not words:
+        return Grade("wrong", shown, "no answer")
+    phrase = " ".join(words)
+    if phrase == normalise_text(palace_word):
+        return Grade("right", shown, credit=1.0)
+
+    def spells(word: str) -> bool:
+        if len(word) < 2 and word not in ("a", "i") or not _VOWELS & set(word):
+            return False  # 'fr', 'kt', 't': consonants are not a word
+        try:
+            decoded = word_to_number(word)
+        except ValueError:
+            return False
+        return decoded == number or word in story_words
+
+    if len(words) > 1 and (palace_word.casefold() in words or story_words & set(words)):
+        return Grade("right", shown, credit=1.0)  # 'popeye the sailor': the peg, and more
+    if all(_VOWELS & set(w) for w in words) and (spells(phrase.replace(" ", "")) or
+                                                 spells(words[-1])):
+        note = "" if words[-1] == palace_word.casefold() else \
+            f"your peg spells {number}; the palace uses {palace_word}"
+        return Grade("right", shown, note, 1.0)
+    try:
+        spelled = word_to_number(phrase)
+    except ValueError:
+        spelled = ""
+    # 'chain' for 'chair' is another peg (62), not a slip: close only when it spells nothing
+    if not spelled and spelling_slip(phrase, normalise_text(palace_word)):
+        return Grade("close", shown, "a spelling slip", 0.5, char_diff(phrase, palace_word))
+    if not any(_VOWELS & set(w) for w in words):
+        return Grade("wrong", shown, f"{phrase[:40]} is not a word: a peg is a word you can "
+                     "picture")
+    detail = f"{phrase[:40]} spells {spelled}" if spelled else f"{phrase[:40]} spells no number"
+    return Grade("wrong", shown, detail)

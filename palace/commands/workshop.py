@@ -42,6 +42,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from palace.workshop.model import find_exercise, load_exercises
 
+    if args.action in ("check", "watch"):
+        from palace.workshop.runner import warm_up
+
+        warm_up(light=True)  # the check's process loads torch while this one finds the exercise
     exercises = load_exercises()
     if args.action == "list":
         return _list(exercises)
@@ -149,12 +153,17 @@ def check_once(exercise, levels, keep_warm: bool = False) -> bool:
 
 
 def timing_line(report) -> str:
-    """'time: 14.2 s to start (the check's process loads torch) · level 1 2.0 s · level 2 21.5 s'."""
+    """'time: 0.1 s to start (a spare, already started) · level 1 0.05 s · level 2 2.1 s'."""
     parts = []
     if report.startup_seconds is not None:
-        parts.append(f"{report.startup_seconds:.1f} s to start (the check's process loads torch)")
+        how = ("a spare, already started" if getattr(report, "warm", False)
+               else "a fresh process: it loads torch")
+        parts.append(f"{report.startup_seconds:.1f} s to start ({how})")
     parts += [f"level {level} {seconds:.1f} s" if seconds >= 1 else f"level {level} {seconds:.2f} s"
               for level, seconds in report.level_seconds.items()]
+    cpu = getattr(report, "cpu_seconds", None)
+    if cpu is not None:
+        parts.append(f"{cpu:.1f} s of CPU")
     return "time: " + (" · ".join(parts) if parts else f"{report.seconds:.1f} s in all")
 
 

@@ -266,9 +266,9 @@ class WorkshopScreen(Screen):
         failures = report.failures()
         summary = Text()
         if report.passed:
-            summary.append(f"passed in {report.seconds:.0f} s: the solution is open (o)", style="bold green")
+            summary.append(f"passed in {report.seconds:.1f} s: the solution is open (o)", style="bold green")
         else:
-            summary.append(f"not yet ({report.seconds:.0f} s)", style="bold red")
+            summary.append(f"not yet ({report.seconds:.1f} s)", style="bold red")
             if failures:
                 first = failures[0]
                 summary.append(f"\nfirst failing case: {first['name']}\n  {first['message']}")

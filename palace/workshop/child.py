@@ -8,6 +8,13 @@ parent (`runner.py`) starts it with a time and a memory limit; nothing here runs
 
 The learner's function is loaded from the file, its name checked, and for levels 2 and 3
 plugged into dqn in place of the real one: this process is thrown away afterwards.
+
+With `--wait` (a spare, runner.warm_up) it first does all the work that needs no learner code
+(`prepare`): imports torch, gymnasium, dqn and the checks, and trains the project's own agent
+for a few steps on a probe, so torch's lazy imports (torch._dynamo, imported by the first
+optimizer: as long as torch itself) and first-call costs are paid before the learner waits;
+then it reads ONE job from stdin and runs it as a fresh child would. Either way a thread ends
+the process when its parent is gone (`_orphan_watch`), so a check never outlives the app.
 """
 
 from __future__ import annotations
@@ -15,7 +22,10 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import signal
 import sys
+import threading
+import time
 from pathlib import Path
 from typing import Any
 
@@ -48,24 +58,58 @@ def load_learner(path: Path, name: str) -> Any:
     return fn
 
 
+def _orphan_watch(parent: int) -> None:
+    """End this process and its forked probe workers (its process group: the runner made it
+    a session leader) once the process that started it is gone: its time limit went with it."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        if os.getpgrp() == os.getpid():
+            os.killpg(os.getpid(), signal.SIGKILL)
+        os._exit(3)
+    threading.Thread(target=watch, name="orphan-watch", daemon=True).start()
+
+
+def prepare(train: bool = True) -> None:
+    """Everything a check needs that runs no learner code: imports, the exercises, and (with
+    `train`) a few training steps of the project's own agent (torch's lazy imports and first
+    calls). The random states are put back as a fresh process has them, so a check in a spare
+    draws what it would draw in a fresh child."""
+    import random
+
+    import numpy as np
+    import torch
+
+    torch.set_num_threads(1)
+    seed, np_state, py_state = torch.initial_seed(), np.random.get_state(), random.getstate()
+    from palace.workshop import probes
+    from palace.workshop.families import known_functions
+    from palace.workshop.level1 import run_level1  # noqa: F401
+    from palace.workshop.model import load_exercises
+
+    known_functions()
+    load_exercises()
+    if train:
+        probes.train_probe(probes.PROBES[-1], steps=48)  # 40 steps before learning starts, 8 updates
+    torch.manual_seed(seed)
+    np.random.set_state(np_state)
+    random.setstate(py_state)
+
+
 def main(argv: list[str]) -> int:
     _own_stdout()
+    _orphan_watch(os.getppid())
     if argv[:1] == ["--wait"]:
-        # A warm spare (runner.warm_up): import the heavy parts now, then wait for one job
-        # on stdin, so the check itself starts with torch already loaded.
-        import torch  # noqa: F401
-
-        import palace.workshop.families.agent  # noqa: F401
-        import palace.workshop.probes  # noqa: F401
-        from palace.workshop.families import known_functions
-
-        known_functions()
+        # A warm spare (runner.warm_up): prepare now, then wait for one job on stdin.
+        prepare(train="--light" not in argv)
+        emit({"type": "ready"})
         line = sys.stdin.readline()
         if not line.strip():
             return 0  # the parent went away
         job = json.loads(line)
         argv = [str(job["exercise"]), str(job["file"]), str(job["levels"])]
     exercise_id, file_name, levels_text = argv[:3]
+    cpu_at_start = _cpu_seconds()
     levels = [int(n) for n in levels_text.split(",") if n]
     from palace.workshop.level1 import run_level1, where_raised
     from palace.workshop.model import LEVEL_NAMES, find_exercise
@@ -84,7 +128,7 @@ def main(argv: list[str]) -> int:
 
         for result in run_level3(emit, None):
             emit(result.to_json())
-        emit({"type": "done"})
+        emit({"type": "done", "cpu": round(_cpu_seconds() - cpu_at_start, 2)})
         return 0
     try:
         learner = load_learner(path, exercise.name)
@@ -125,8 +169,16 @@ def main(argv: list[str]) -> int:
             failed |= not result.ok
         if failed:
             break  # a later level would fail for the same reason, only slower
-    emit({"type": "done"})
+    emit({"type": "done", "cpu": round(_cpu_seconds() - cpu_at_start, 2)})
     return 0
+
+
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and of its ended children (the forked probe workers)."""
+    import resource
+
+    own, ended = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + ended.ru_utime + ended.ru_stime
 
 
 if __name__ == "__main__":

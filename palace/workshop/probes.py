@@ -14,7 +14,7 @@ Andy Jones, "Debugging RL, Without the Agonizing Pain", 2021):
 4. discounting: three steps, reward 1 at the end: Q = γ², γ, 1;
 5. action-dependent reward: one state, action 1 pays +1, action 0 pays −1: Q = (−1, +1)
    (ŷ reads the action taken, and exploration tries both); and the agent plays what it learned:
-   over the last `PLAY_WINDOW` training episodes, at ε = 0.2, a right ε-greedy earns
+   over the second half of the training steps, at ε = 0.2, a right ε-greedy earns
    (1 − ε)·1 + ε·0 = 0.8 a game on average; it must earn at least `PLAY_MIN` (an inverted coin,
    random 80 % of the time, earns 0.2).
 
@@ -48,12 +48,19 @@ import torch
 
 GAMMA = 0.9
 TOLERANCE = 0.15
-STEPS = 300  # ~260 updates: a few seconds per probe on a busy 2-core CPU
-PLAY_WINDOW = 150  # the last training steps (ε at its floor) whose rewards are averaged
+STEPS = 150  # 110 updates: every verdict as at 300 steps, with margins (bench/workshop.py --margins)
+# The play check averages the rewards of the last training steps, those with ε at its floor:
+# the second half of the run (epsilon_decay_steps is half of it).
 PLAY_MIN = 0.5  # 0.8 expected at ε = 0.2, the inverted coin 0.2: 3.7 standard errors from each
 
 
 STREAK = 50  # games per streak in the streak probe
+# The three extra probes train longer than the five: three cycles of two streaks of 50 games
+# (a streak longer than a batch of 32), a split whose Q(±1) settles while its Q(0) target is
+# still random, 5-step games. At 150 steps the project's code came too close to the tolerance
+# or past it on each (streaks 0.26 off with seed 1, the split 0.24 off with seed 1, the long
+# game 0.14 off with seed 0; `python bench/workshop.py --margins --steps 150 --seeds 0,1`).
+EXTRA_STEPS = 300
 
 
 class ProbeEnv(gym.Env):
@@ -139,6 +146,7 @@ class Probe:
     # (observation, action, known Q)
     expect: tuple[tuple[float, int, float], ...]
     plays: bool = False  # also check the training episodes' rewards (PLAY_MIN)
+    steps: int | None = None  # training steps; None: STEPS
 
 
 PROBES = (
@@ -154,13 +162,13 @@ PROBES = (
 # Run only for the families that name them (`extra_probes`), after the five above.
 EXTRA_PROBES = {
     "streaks": Probe(f"rewards in streaks of {STREAK} games: Q = 0.5, their mean", StreakEnv, 1,
-                     ((0.0, 0, 0.5),)),
+                     ((0.0, 0, 0.5),), steps=EXTRA_STEPS),
     # Q(0) = 0 is not checked: its target is ±γ at random, so after 300 steps it still wanders
     # by about ±0.3 around 0 with the project's code (measured); Q(±1) is what the bug moves.
     "split": Probe("a coin-flip split: Q(±1) = ±1 after a random step", SplitEnv, 1,
-                   ((1.0, 0, 1.0), (-1.0, 0, -1.0))),
+                   ((1.0, 0, 1.0), (-1.0, 0, -1.0)), steps=EXTRA_STEPS),
     "long-game": Probe("a 5-step game paying ±1 a step: Q(last) = (−1, +1), and played", LongGameEnv, 2,
-                       ((1.0, 0, -1.0), (1.0, 1, 1.0)), plays=True),
+                       ((1.0, 0, -1.0), (1.0, 1, 1.0)), plays=True, steps=EXTRA_STEPS),
 }
 
 
@@ -176,15 +184,27 @@ def probe_config(steps: int, **overrides: Any):
     return get_preset("cartpole").with_overrides(values)
 
 
-def run_probe(probe: Probe, steps: int = STEPS, **overrides: Any) -> tuple[bool, str]:
-    """Train on one probe; (passed, one line with the worst Q-value)."""
+@dataclass(frozen=True)
+class ProbeRun:
+    """What one probe's training reached: the worst Q-value's error and, for a probe that
+    plays, the mean reward a step of the agent's own last games."""
+    worst: float  # the largest |Q − known| (inf when a value blew up)
+    worst_line: str
+    earned: float | None
+    played: int
+    epsilon_min: float
+
+
+def train_probe(probe: Probe, steps: int | None = None, seed: int = 0, **overrides: Any) -> ProbeRun:
+    """Train the real agent (with whatever is plugged into dqn) on one probe, seeded."""
     from dqn.agent import AgentDQN
     from dqn.events import EpisodeEvent
     from dqn.replay import build_replay_buffer
 
-    torch.manual_seed(0)
-    np.random.seed(0)
-    config = probe_config(steps, **overrides)
+    steps = (probe.steps or STEPS) if steps is None else steps
+    torch.manual_seed(seed)
+    np.random.seed(seed)
+    config = probe_config(steps, seed=seed, **overrides)
     env = probe.make()
     agent = AgentDQN(config, (1,), probe.n_actions, device="cpu")
     buffer = build_replay_buffer(config, (1,))
@@ -195,27 +215,39 @@ def run_probe(probe: Probe, steps: int = STEPS, **overrides: Any) -> tuple[bool,
         q = agent.q_values(np.array([obs], dtype=np.float32))
         got = float(q[action])
         if not np.isfinite(got):
-            return False, f"Q(s={obs:g}, a={action}) is {got}: the values blew up"
+            return ProbeRun(float("inf"), f"Q(s={obs:g}, a={action}) is {got}: the values blew up",
+                            None, 0, config.epsilon_min)
         error = abs(got - want)
         if error >= worst:
             worst, worst_line = error, f"Q(s={obs:g}, a={action}) = {got:.3f}, known {want:.3f}"
-    if worst > TOLERANCE:
-        return False, f"{worst_line} after {steps} steps (tolerance {TOLERANCE})"
-    if probe.plays:
-        earned, played = _earned(games)
-        if earned < PLAY_MIN:
-            return False, (f"the Q-values are right, but the agent's own games earned {earned:.2f} a "
-                           f"step on average over its last {played} steps (at ε = {config.epsilon_min:g} "
-                           f"a right ε-greedy earns {1 - config.epsilon_min:.1f}; at least {PLAY_MIN})")
-        worst_line += f"; its last {played} steps earned {earned:.2f} on average"
-    return True, f"{worst_line} (within {TOLERANCE})"
+    earned, played = _earned(games, steps - config.epsilon_decay_steps) if probe.plays else (None, 0)
+    return ProbeRun(worst, worst_line, earned, played, config.epsilon_min)
 
 
-def _earned(games: list[tuple[float, int]]) -> tuple[float, int]:
-    """The mean reward a step over the last games covering `PLAY_WINDOW` steps (and how many)."""
+def run_probe(probe: Probe, steps: int | None = None, seed: int = 0,
+              **overrides: Any) -> tuple[bool, str]:
+    """Train on one probe; (passed, one line with the worst Q-value)."""
+    steps = (probe.steps or STEPS) if steps is None else steps
+    run = train_probe(probe, steps, seed, **overrides)
+    if not np.isfinite(run.worst):
+        return False, run.worst_line
+    if run.worst > TOLERANCE:
+        return False, f"{run.worst_line} after {steps} steps (tolerance {TOLERANCE})"
+    if run.earned is not None:
+        if run.earned < PLAY_MIN:
+            return False, (f"the Q-values are right, but the agent's own games earned {run.earned:.2f} a "
+                           f"step on average over its last {run.played} steps (at ε = {run.epsilon_min:g} "
+                           f"a right ε-greedy earns {1 - run.epsilon_min:.1f}; at least {PLAY_MIN})")
+        return True, (f"{run.worst_line}; its last {run.played} steps earned {run.earned:.2f} on "
+                      f"average (within {TOLERANCE})")
+    return True, f"{run.worst_line} (within {TOLERANCE})"
+
+
+def _earned(games: list[tuple[float, int]], window: int) -> tuple[float, int]:
+    """The mean reward a step over the last games covering `window` steps (and how many)."""
     total, steps = 0.0, 0
     for reward, length in reversed(games):
-        if steps >= PLAY_WINDOW:
+        if steps >= window:
             break
         total, steps = total + reward, steps + length
     return (total / steps if steps else 0.0), steps
@@ -260,6 +292,8 @@ def run_level2(overrides: dict[str, Any] | None = None, extra: tuple[str, ...] =
     probes, overrides = probes_for(extra), dict(overrides or {})
     if workers > 1 and len(probes) > 1 and hasattr(os, "fork"):
         import multiprocessing
+
+        import torch._dynamo  # noqa: F401 - the first optimizer imports it: once here, not per worker
 
         _JOB[:] = [(probes, overrides)]
         with multiprocessing.get_context("fork").Pool(min(workers, len(probes))) as pool:

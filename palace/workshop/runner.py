@@ -3,15 +3,24 @@
     report = run_check(exercise, path, levels=(1, 2), on_event=print_it)
 
 The learner's file is the learner's own code, run on request, and only in the child
-(`python -m palace.workshop.child`; the screen and `watch` keep a spare one waiting with
-torch loaded, `warm_up`, so a re-check on save starts at once): an infinite loop, a crash or a huge allocation ends that
+(`python -m palace.workshop.child`): an infinite loop, a crash or a huge allocation ends that
 check with a clear message and this process keeps running. The child starts in a fresh temp
 folder, with PALACE_HOME pointing at another temp folder (so the palace's data is not where
-it looks), a limit on its address space and on its CPU time.
+it looks), a limit on its address space and on its CPU time, both set before it runs anything.
+
+The screen and `watch` keep a spare child waiting (`warm_up`): it has imported torch, gymnasium,
+dqn and the checks and trained a few steps of the project's own code (so torch's lazy imports
+are done), and waits on its stdin for ONE job; it runs that check and exits, and the next spare
+is started in the background. No learner code runs twice in one process, and none before the
+limits are set. A spare that dies while it waits is replaced (`_watch_spare`); every child still
+running when this process exits is killed with its process group and its temp folder removed
+(`shutdown`, run before the interpreter joins its threads), and a child whose parent is gone
+exits by itself (child.py).
 """
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import shutil
@@ -30,6 +39,10 @@ from palace.workshop.model import Exercise
 
 MEMORY_LIMIT = 6 << 30  # bytes of address space: torch alone maps ~2 GiB
 TIME_LIMITS = {1: 90.0, 2: 150.0, 3: 400.0}  # seconds per level, generous for a busy machine
+# CPU seconds a child may use in all (each forked probe worker counts its own): a backstop for a
+# child whose parent was killed before its wall-clock timer could stop it.
+CPU_LIMIT = int(sum(TIME_LIMITS.values())) + 60
+SPARE_RETRIES = 3  # a spare that dies while it waits is replaced at most this many times in a row
 
 
 @dataclass
@@ -43,6 +56,8 @@ class CheckReport:
     seconds: float = 0.0
     startup_seconds: float | None = None  # from the start to the first level (the child's imports)
     level_seconds: dict[int, float] = field(default_factory=dict)  # wall time of each level run
+    warm: bool = False  # run by a prepared spare (torch already loaded), not a fresh child
+    cpu_seconds: float | None = None  # the check's CPU time in the child (its workers included)
 
     @property
     def passed(self) -> bool:
@@ -65,6 +80,7 @@ def _limits() -> None:  # runs in the child between fork and exec
 
     os.setsid()
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    resource.setrlimit(resource.RLIMIT_CPU, (CPU_LIMIT, CPU_LIMIT))
 
 
 class _Child:
@@ -81,6 +97,11 @@ class _Child:
             [sys.executable, "-m", "palace.workshop.child", *args], cwd=self.workdir, env=env,
             stdout=subprocess.PIPE, stderr=self.stderr, stdin=subprocess.PIPE, text=True,
             preexec_fn=_limits)
+        self.taken = False  # a spare handed a job (or a child started for one)
+        self.spare = args[:1] == ["--wait"]
+        self.ready = threading.Event()  # a spare: its "ready" line was read (or it ended)
+        with _live_lock:
+            _live.add(self)
 
     def kill(self) -> None:
         try:
@@ -100,30 +121,110 @@ class _Child:
                     pass
         self.stderr.close()
         shutil.rmtree(self.workdir, ignore_errors=True)
+        with _live_lock:
+            _live.discard(self)
 
 
+_live: set[_Child] = set()  # every child started and not closed yet
+_live_lock = threading.Lock()
 _spare: list[_Child] = []  # at most one warm child, waiting for a job
 _spare_lock = threading.Lock()
+_state = {"closing": False, "deaths": 0}  # deaths: spares that died waiting, in a row
 
 
-def warm_up() -> None:
+def warm_up(light: bool = False) -> None:
     """Start a spare child that loads torch now, so the next check starts at once (the screen
-    and `watch` keep one ready; it exits by itself when this process does)."""
+    and `watch` keep one ready; it is killed when this process exits, and exits by itself if
+    this process is killed). A `light` one only imports (a one-shot `palace workshop check`
+    starts it first thing, for the check it is about to ask for): no lazy imports, no steps."""
     with _spare_lock:
-        if _spare and _spare[0].process.poll() is None:
+        if _state["closing"] or (_spare and _spare[0].process.poll() is None):
             return
         for child in _spare:
             child.close()
-        _spare[:] = [_Child(["--wait"])]
+        child = _Child(["--wait", "--light"] if light else ["--wait"])
+        _spare[:] = [child]
+    threading.Thread(target=_watch_spare, args=(child,), name="workshop-spare", daemon=True).start()
+
+
+def _watch_spare(child: _Child) -> None:
+    """Reap the spare when it ends; if it died while still waiting (killed, out of memory),
+    start another, SPARE_RETRIES times in a row at most."""
+    assert child.process.stdout is not None
+    try:
+        child.process.stdout.readline()  # {"type": "ready"}, or "" when it ended before
+    except (OSError, ValueError):
+        pass
+    child.ready.set()
+    child.process.wait()
+    with _spare_lock:
+        waiting = bool(_spare) and _spare[0] is child
+        if waiting:
+            _spare.clear()
+    if not waiting:
+        return  # it was taken for a check (run_check closes it), or replaced
+    child.close()
+    _state["deaths"] += 1
+    if _state["deaths"] <= SPARE_RETRIES:
+        warm_up()
 
 
 def _take_spare() -> _Child | None:
     with _spare_lock:
         child = _spare.pop() if _spare else None
+        if child is not None:
+            child.taken = True
     if child is not None and child.process.poll() is not None:
         child.close()
         return None
     return child
+
+
+def spare_pid() -> int | None:
+    """The process id of the spare waiting now, if any (for tests and the bench)."""
+    with _spare_lock:
+        return _spare[0].process.pid if _spare else None
+
+
+def spare_ready(timeout: float) -> bool:
+    """Wait until the spare has prepared (imports done, a few steps trained); False if there
+    is none, it died, or it is not ready within `timeout` seconds."""
+    with _spare_lock:
+        child = _spare[0] if _spare else None
+    return child is not None and child.ready.wait(timeout) and child.process.poll() is None
+
+
+def shutdown() -> None:
+    """Kill every child still running (the spare, a check in progress) and remove its folder.
+
+    Runs when this process exits, before Python joins its threads, so a check running in a
+    thread (the screen's worker) ends at once instead of at its time limit."""
+    with _spare_lock:
+        _state["closing"] = True
+        _spare.clear()
+    with _live_lock:
+        children = list(_live)
+    for child in children:
+        child.kill()
+    for child in children:
+        if not child.taken:  # a check's own child is closed by its run_check, now it has ended
+            child.close()
+
+
+def _register_shutdown() -> None:
+    import concurrent.futures.thread  # noqa: F401 - its exit hook (joining the pool) first, so ours runs before it
+    # threading's exit hooks run before the interpreter joins non-daemon threads (a Textual
+    # thread worker waiting in run_check), atexit's after; both are idempotent.
+    hook = getattr(threading, "_register_atexit", None)
+    if hook is not None:
+        try:
+            hook(shutdown)
+        except RuntimeError:  # the interpreter is already shutting down
+            pass
+    atexit.register(shutdown)
+
+
+_register_shutdown()
 
 
 def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None = None,
@@ -149,8 +250,12 @@ def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None
         except OSError:
             child.close()
             child = None
+        else:
+            _state["deaths"] = 0
+            report.warm = True
     if child is None:
         child = _Child([exercise.id, file_arg, level_arg])
+        child.taken = True
         assert child.process.stdin is not None
         child.process.stdin.close()  # nothing to read: input() in the learner's code ends at once
     timed_out = threading.Event()
@@ -170,6 +275,8 @@ def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None
             report.level_seconds[level] = round(now - since, 2)
     try:
         assert child.process.stdout is not None
+        if child.spare:
+            child.ready.wait()  # its first line is _watch_spare's to read (the timer runs)
         for line in child.process.stdout:
             try:
                 event = json.loads(line)
@@ -194,6 +301,8 @@ def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None
             elif kind == "done":
                 end_level(now)
                 done = True
+                if isinstance(event.get("cpu"), (int, float)):
+                    report.cpu_seconds = float(event["cpu"])
             if on_event is not None:
                 on_event(event)
         child.process.wait()

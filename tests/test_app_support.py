@@ -149,3 +149,15 @@ async def settle(app, pilot) -> None:
     await pilot.pause()
     await app.workers.wait_for_complete()
     await pilot.pause()
+
+
+async def press_and_settle(app, pilot, *keys: str) -> None:
+    """Press the keys one at a time, each after the screen and its workers settled.
+
+    Between the keys of one `pilot.press(...)` Textual waits only until the process looks idle
+    (its CPU time stops advancing), which a process starved on a loaded machine also looks: a
+    key could then reach the screen before the one it opens.
+    """
+    for key in keys:
+        await pilot.press(key)
+        await settle(app, pilot)

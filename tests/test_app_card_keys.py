@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from test_app_support import settle, tiny_palace
 from textual.containers import VerticalScroll
 
@@ -30,6 +31,7 @@ async def test_jump_keys_bring_each_section_to_the_top(tmp_path):
         assert "card drawing-table.first" in title and "s story" in title and "p prompts" in title
 
 
+@pytest.mark.slow  # the real palace in a Pilot app (the fast loop keeps the jump keys)
 async def test_the_twins_card_folds_its_long_constructor_to_the_twins_lines():
     app = PalaceApp(load_palace())
     async with app.run_test(size=(100, 32)) as pilot:

@@ -48,6 +48,7 @@ def test_the_rooms_have_demos():
     assert len(DEMOS) >= 25
 
 
+@pytest.mark.slow  # every real demo run and drawn at two sizes: ~56 Pilot apps
 @pytest.mark.parametrize("demo", DEMOS, ids=lambda d: d.name)
 @pytest.mark.parametrize("size", [(80, 24), (100, 32)], ids=["80x24", "100x32"])
 async def test_every_table_header_and_row_is_on_screen(demo, size, results_by_demo, tmp_path,

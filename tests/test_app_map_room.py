@@ -22,6 +22,7 @@ def test_fit_text_ends_a_cut_paragraph_with_an_ellipsis_at_a_word():
     assert fit_text(topic, 0, 4) == ""
 
 
+@pytest.mark.slow  # the real palace in a Pilot app at two sizes
 @pytest.mark.parametrize("size", [(80, 24), (100, 32)])
 async def test_every_topic_on_the_map_is_whole_or_ends_in_an_ellipsis(size):
     palace = load_palace()

@@ -40,10 +40,12 @@ def test_map_snapshot(app, snap_compare):
     assert snap_compare(app, terminal_size=(80, 24), run_before=progress_shown)
 
 
+@pytest.mark.slow  # a Pilot snapshot (the fast loop keeps the map's)
 def test_room_snapshot(app, snap_compare):
     assert snap_compare(app, press=["3"], terminal_size=(80, 24), run_before=_settle)
 
 
+@pytest.mark.slow  # a Pilot snapshot (the fast loop keeps the map's)
 def test_card_snapshot_with_live_code(app, snap_compare):
     async def open_card(pilot) -> None:
         from palace.widgets.code_view import CodeView

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from datetime import timedelta
 
+import pytest
 from test_app_support import settle, tiny_palace
 from textual.containers import VerticalScroll
 
@@ -23,6 +24,7 @@ def _some_reviews(palace) -> None:
     conn.close()
 
 
+@pytest.mark.slow  # a Pilot app (the fast loop keeps test_review_stats' stats screen)
 async def test_scroll_keys_do_not_grow_the_forecast_chart(tmp_path):
     palace = tiny_palace(tmp_path)
     _some_reviews(palace)
@@ -51,6 +53,7 @@ async def test_scroll_keys_do_not_grow_the_forecast_chart(tmp_path):
         assert body.region.y <= leeches.region.y < body.region.bottom
 
 
+@pytest.mark.slow  # a Pilot app (the fast loop keeps test_review_stats' stats screen)
 async def test_the_calendar_has_as_many_weeks_as_palace_stats(tmp_path):
     app = PalaceApp(tiny_palace(tmp_path))
     async with app.run_test(size=(80, 24)) as pilot:

@@ -22,6 +22,7 @@ async def _until(pilot, condition, seconds: float = 10.0) -> bool:
     return condition()
 
 
+@pytest.mark.slow  # a Pilot app (test_app_screens keeps the small-terminal notice)
 async def test_the_too_small_notice_goes_after_resizing_back(tmp_path, palace_home):
     app = PalaceApp(tiny_palace(tmp_path))
     async with app.run_test(size=(60, 20)) as pilot:

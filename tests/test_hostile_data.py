@@ -178,6 +178,7 @@ def test_resume_cleans_temp_files_an_interrupted_save_left(tmp_path):
     assert (run / "last").read_bytes() == b"checkpoint"
 
 
+@pytest.mark.slow  # 320 frames of real Pong: ~10 s in a full CI run (test_pong_session keeps storing a game)
 def test_saved_games_append_up_to_the_capacity(tmp_path):
     from dqn.replay import ReplayBuffer
     from palace import pong

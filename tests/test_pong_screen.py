@@ -52,6 +52,7 @@ async def test_w_sends_up_and_moves_the_paddle_then_pause_stops_the_game():
         await wait_for(pilot, lambda: screen.session.frame_number > frozen)
 
 
+@pytest.mark.slow  # real Pong through a Pilot app (the fast loop keeps the broken-checkpoint one)
 async def test_game_over_is_shown_when_the_episode_ends():
     screen = PlayScreen(seed=0, max_frames=30, no_agent=True)
     async with PongTestApp(screen).run_test(size=(80, 24)) as pilot:
@@ -80,6 +81,7 @@ def _footer_keys(screen) -> dict[str, object]:
     return {key.key: key for key in footer.query("FooterKey")}
 
 
+@pytest.mark.slow  # real Pong through a Pilot app (the fast loop keeps the broken-checkpoint one)
 async def test_each_mode_shows_its_own_keys_and_q_stays_on_an_80_column_footer():
     for mode, mine, other in [("play", {"w", "s"}, {"plus", "minus"}),
                               ("watch", {"plus", "minus"}, {"w", "s"})]:
@@ -96,6 +98,7 @@ async def test_each_mode_shows_its_own_keys_and_q_stays_on_an_80_column_footer()
                 assert screen.hold.current() == 0
 
 
+@pytest.mark.slow  # real Pong through a Pilot app (the fast loop keeps the broken-checkpoint one)
 async def test_the_agents_four_frames_are_large_enough_to_show_the_ball_at_100x32():
     import numpy as np
 
@@ -128,6 +131,7 @@ def test_the_game_over_line_keeps_the_scoreboards_order_and_explains_the_last_pi
     assert "still shows" not in game_over_line(2, 1)  # a time limit: the picture is right
 
 
+@pytest.mark.slow  # real Pong through a Pilot app (the fast loop keeps the broken-checkpoint one)
 async def test_without_a_shipped_agent_the_screen_plays_on_and_says_so(tmp_path, monkeypatch):
     import palace.pong
 
@@ -143,6 +147,7 @@ async def test_without_a_shipped_agent_the_screen_plays_on_and_says_so(tmp_path,
         assert title == "Watching a random policy play"
 
 
+@pytest.mark.slow  # real Pong through a Pilot app (the fast loop keeps the broken-checkpoint one)
 async def test_the_title_says_a_random_policy_plays_when_asked_for_one():
     screen = PlayScreen(mode="watch", seed=0, no_agent=True)
     async with PongTestApp(screen).run_test(size=(80, 24)) as pilot:

@@ -85,6 +85,7 @@ def test_palace_review_flip_options(palace_home, capsys):
     assert _saved() is None
 
 
+@pytest.mark.slow  # a Pilot review (the setting itself is tested without one)
 async def test_the_screen_reads_the_setting_and_ctrl_f_saves_one_kind(palace_home):
     conn = store.connect()
     flip.save(conn, frozenset({"recall"}))

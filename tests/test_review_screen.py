@@ -104,6 +104,7 @@ async def test_a_full_review_answer_rate_undo_finish(palace_home):
     assert _reviews() == [("table.hopscotch.skip", 3, "right")]
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_u_after_a_rating_while_typing_is_text_and_ctrl_z_undoes(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch")
     async with app.run_test(size=(80, 24)) as pilot:
@@ -121,6 +122,7 @@ async def test_u_after_a_rating_while_typing_is_text_and_ctrl_z_undoes(palace_ho
         assert "You: 4" in _text(screen, "#result")
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 @pytest.mark.parametrize("size", [(100, 32), (80, 24)])
 async def test_the_rating_bar_is_on_screen_with_intervals_after_an_answer(palace_home, size):
     app = ReviewApp(make_palace(), scope="stone.shaper")
@@ -140,6 +142,7 @@ async def test_the_rating_bar_is_on_screen_with_intervals_after_an_answer(palace
         assert screen.query_one("#review-body").max_scroll_y == 0
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_the_rating_bar_is_in_view_in_the_palace_review_too(palace_home):
     from palace.app import PalaceApp
 
@@ -155,6 +158,7 @@ async def test_the_rating_bar_is_in_view_in_the_palace_review_too(palace_home):
         assert "3 Good · 10m" in _text(screen, "#rating")
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_a_letter_that_is_not_an_option_is_asked_again(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch.which")
     async with app.run_test(size=(80, 24)) as pilot:
@@ -170,6 +174,7 @@ async def test_a_letter_that_is_not_an_option_is_asked_again(palace_home):
     assert _reviews() == [("table.hopscotch.which", 3, "right")]
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_choice_options_are_shuffled_each_time_and_letters_follow(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch.which")
     orders = set()
@@ -183,6 +188,7 @@ async def test_choice_options_are_shuffled_each_time_and_letters_follow(palace_h
     assert len(orders) > 1
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_i_was_right_overrules_a_wrong_verdict(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch.skip")
     async with app.run_test(size=(80, 24)) as pilot:
@@ -196,6 +202,7 @@ async def test_i_was_right_overrules_a_wrong_verdict(palace_home):
     assert _reviews() == [("table.hopscotch.skip", 3, "overridden")]
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_a_close_answer_shows_a_diff_and_preselects_no_pass(palace_home):
     app = ReviewApp(make_palace(), scope="stone.shaper")
     async with app.run_test(size=(80, 24)) as pilot:
@@ -220,6 +227,7 @@ async def test_a_close_answer_shows_a_diff_and_preselects_no_pass(palace_home):
     assert [r[1:] for r in _reviews()] == [(2, "close"), (3, "right")]
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_an_answer_typed_while_preparing_is_graded_once_ready(palace_home):
     app = ReviewApp(make_palace(), scope="stone.robot")
     async with app.run_test(size=(80, 24)) as pilot:
@@ -233,6 +241,7 @@ async def test_an_answer_typed_while_preparing_is_graded_once_ready(palace_home)
         assert screen.phase == "graded" and "right" in _text(screen, "#result")
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_the_palace_app_opens_a_scoped_review_and_returns(palace_home):
     from palace.app import PalaceApp
 
@@ -263,6 +272,7 @@ async def test_the_palace_app_opens_a_scoped_review_and_returns(palace_home):
         assert type(app.screen) is base
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_a_long_cloze_at_80x24_shows_its_blank_with_code_around(palace_home):
     from palace.content import load_palace
     from palace.review.session import CLOZE_BLANK
@@ -280,6 +290,7 @@ async def test_a_long_cloze_at_80x24_shows_its_blank_with_code_around(palace_hom
         assert answer.bottom <= screen.query_one(Footer).region.y
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_flip_cards_show_the_answer_and_the_learner_rates(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch", flip=frozenset({"recall"}))
     async with app.run_test(size=(80, 24)) as pilot:
@@ -313,6 +324,7 @@ def test_palace_review_flip_takes_kinds_and_refuses_unknown_ones():
         flip_kinds("recall,flashcard")
 
 
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_a_graded_cloze_at_80x24_shows_the_story_without_scrolling(palace_home):
     from palace.content import load_palace
 

@@ -139,6 +139,7 @@ def test_leeches_are_exposed_for_the_card_screen(conn):
     assert "table.fish.ear  (8 lapses)" in render_text(stats)
 
 
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the stats screen with a history)
 async def test_the_stats_screen_with_no_history_yet(palace_home):
     from textual.app import App
 

@@ -55,6 +55,7 @@ def test_the_shipped_run_files_describe_the_shipped_agent():
     assert (RUN_DIR / "metrics.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow  # a whole game of Pong: 15 CPU-s, ~17 s in a CI run (the format tests stay fast)
 def test_the_shipped_agent_wins_a_seeded_game():
     """One game on the evaluation protocol (ε = 0.05, no-op starts), seed 0: it scores more
     points than the computer."""

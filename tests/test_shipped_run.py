@@ -106,6 +106,7 @@ def _with_actions(tmp_path: Path, actions: str) -> Path:
     return content
 
 
+@pytest.mark.slow  # real Pong through a Pilot app
 async def test_w_on_a_card_with_the_watch_action_opens_the_agent_playing(tmp_path):
     from palace.app import PalaceApp
     from palace.content import load_palace

@@ -21,7 +21,8 @@ def footer_key(screen, key: str):
     return (found[0], footer) if found else (None, footer)
 
 
-@pytest.mark.parametrize("size", [(80, 24), (100, 32)])
+# 100x32 is a second Pilot app of the same walk: slow (CI runs it); 80x24 stays in the fast loop
+@pytest.mark.parametrize("size", [(80, 24), pytest.param((100, 32), marks=pytest.mark.slow)])
 async def test_t_on_a_card_opens_the_workshop_with_its_own_exercises(size):
     mine = [e.id for e in load_exercises() if e.card == CARD]
     assert len(mine) >= 2

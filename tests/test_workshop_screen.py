@@ -19,7 +19,8 @@ def option_texts(screen) -> list[str]:
     return [str(options.get_option_at_index(i).prompt) for i in range(options.option_count)]
 
 
-@pytest.mark.parametrize("size", [(80, 24), (100, 32)])
+# 100x32 is a second Pilot app of the same walk: slow (CI runs it); 80x24 stays in the fast loop
+@pytest.mark.parametrize("size", [(80, 24), pytest.param((100, 32), marks=pytest.mark.slow)])
 async def test_e_on_the_map_opens_the_list_and_h_gives_hints_one_at_a_time(size):
     app = PalaceApp(load_palace())
     async with app.run_test(size=size) as pilot:

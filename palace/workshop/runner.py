@@ -305,6 +305,11 @@ def run_check(exercise: Exercise, path: Path | str, levels: Sequence[int] | None
                     report.cpu_seconds = float(event["cpu"])
             if on_event is not None:
                 on_event(event)
+            if done:
+                # Nothing more to come: end it now rather than wait for torch's teardown (16 s
+                # of a 54 s check under load, measured), which the learner would wait for.
+                child.kill()
+                break
         child.process.wait()
         if report.error is None and not done:
             report.error = _why_stopped(child.process.returncode, timed_out.is_set(), limit, child.stderr)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from test_app_support import settle, tiny_palace
+from test_app_support import press_and_settle, settle, tiny_palace
 from textual.command import CommandList
 
 from palace.app import PalaceApp
@@ -22,7 +22,8 @@ def app(tmp_path) -> PalaceApp:
 
 async def test_help_lists_every_key_of_the_screen_and_its_rows_press_them(app):
     async with app.run_test(size=(80, 24)) as pilot:
-        await pilot.press("question_mark")
+        await settle(app, pilot)
+        await press_and_settle(app, pilot, "question_mark")
         assert isinstance(app.screen, HelpScreen)
         keys = [key for _, _, key in app.screen.keys]
         for key in ["1", "2", "3", "4", "5", "enter", "left", "right", "up", "down", "r", "p",
@@ -31,15 +32,14 @@ async def test_help_lists_every_key_of_the_screen_and_its_rows_press_them(app):
         # choose "Room 3" in the help table: help closes and the key is pressed on the map
         table = app.screen.query_one("#help-keys")
         table.move_cursor(row=keys.index("3"))
-        await pilot.press("enter")
-        await pilot.pause()
+        await press_and_settle(app, pilot, "enter")
         assert isinstance(app.screen, RoomScreen) and app.screen.room.number == 3
-        await pilot.press("question_mark")
+        await press_and_settle(app, pilot, "question_mark")
         room_keys = [key for _, _, key in app.screen.keys]
         assert room_keys[:3] == ["enter", "left", "right"] and "r" in room_keys
-        await pilot.press("escape")
+        await press_and_settle(app, pilot, "escape")
         assert isinstance(app.screen, RoomScreen)
-        await pilot.press("enter", "question_mark")
+        await press_and_settle(app, pilot, "enter", "question_mark")
         card_help = app.screen.keys
         assert {key for _, _, key in card_help} >= {"n", "b", "d", "r", "escape"}
         assert ("d", "Run the experiment with the values typed", "d") in card_help
@@ -47,8 +47,8 @@ async def test_help_lists_every_key_of_the_screen_and_its_rows_press_them(app):
 
 async def test_command_palette_finds_a_card_by_its_object(app):
     async with app.run_test(size=(100, 32)) as pilot:
-        await pilot.press("ctrl+p")
-        await pilot.pause()
+        await settle(app, pilot)
+        await press_and_settle(app, pilot, "ctrl+p")
         await pilot.press(*"Mirror 4")
         for _ in range(100):  # the palette searches in the background
             await pilot.pause(0.05)
@@ -57,11 +57,11 @@ async def test_command_palette_finds_a_card_by_its_object(app):
                 hits.first().get_option_at_index(0).prompt
             ):
                 break
-        await pilot.press("enter")
-        await pilot.pause()
+        await press_and_settle(app, pilot, "enter")
         assert isinstance(app.screen, CardScreen) and app.screen.card_id == "stone.second"
 
 
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the help list and one palette search)
 async def test_command_palette_offers_rooms_review_play_stats(app):
     from palace.screens.palette import PalaceCommands
 
@@ -76,6 +76,7 @@ async def test_command_palette_offers_rooms_review_play_stats(app):
         assert found[0] == "Mirror 2 — Idea 2b"
 
 
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the help list and one palette search)
 @pytest.mark.parametrize("size", [(80, 24), (120, 40)])
 async def test_every_screen_fits_and_redraws_on_resize(app, size):
     async with app.run_test(size=size) as pilot:
@@ -102,6 +103,7 @@ async def test_every_screen_fits_and_redraws_on_resize(app, size):
     ("play", {"w", "s"}, {"plus", "minus"}),
     ("watch", {"plus", "minus"}, {"w", "s"}),
 ])
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the help list and one palette search)
 async def test_pong_help_lists_only_the_keys_of_its_mode(app, mode, listed, absent):
     # Help reads the screen's check_action: the other mode's keys do nothing there, so they
     # are not offered (the footer hides them the same way).

@@ -114,3 +114,17 @@ async def test_pong_help_lists_only_the_keys_of_its_mode(app, mode, listed, abse
         keys = {key for _, _, key in screen_keys(PlayScreen(mode=mode))}
     assert listed <= keys and not absent & keys
     assert {"q", "escape", "space", "r"} <= keys  # the keys of both modes stay
+
+
+async def test_help_closed_before_it_is_mounted_leaves_the_app_running(app):
+    # Enter then ? typed fast on a busy machine can close help before its table is mounted;
+    # its on_mount then found no DataTable and the app died (NoMatches).
+    async with app.run_test(size=(80, 24)) as pilot:
+        await settle(app, pilot)
+        below = app.screen
+        app.push_screen(HelpScreen(below))
+        app.pop_screen()
+        await settle(app, pilot)
+        assert app.screen is below
+        await press_and_settle(app, pilot, "question_mark")
+        assert isinstance(app.screen, HelpScreen)

@@ -65,7 +65,9 @@ class HelpScreen(ModalScreen[str | None]):
             yield table
 
     def on_mount(self) -> None:
-        self.query_one(DataTable).focus()
+        # A help screen closed before it was mounted (Enter then ? typed fast) has no table left.
+        for table in self.query(DataTable):
+            table.focus()
 
     def on_data_table_row_selected(self, event: DataTable.RowSelected) -> None:
         event.stop()

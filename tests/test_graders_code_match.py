@@ -42,6 +42,19 @@ SAME = [
     ("loss: None | float", "loss: float | None"),
     # the return keyword left out
     ("TABLE[index]", "return TABLE[index]"),
+    # code_rewrites.py: spellings of the same torch code
+    ("range(0, n + 1)", "range(n + 1)"),
+    ("x.to(torch.float32) / 255", "x.float() / 255"),
+    ("x.to(dtype=torch.float)", "x.float()"),
+    ("q.amax(dim=1)", "q.max(dim=1).values"),
+    ("q.max(1)[0]", "q.amax(1)"),
+    ("q.max(dim=1, keepdim=False).values", "q.amax(dim=1)"),
+    ("(~done).float()", "1.0 - done.float()"),
+    ("p.requires_grad = False", "p.requires_grad_(False)"),
+    ("if r > d:", "if float(r) > d:"),
+    ("LazyLinear(512)", "nn.LazyLinear(512)"),
+    ("t = int(p / 100 * n)", "t = int(n * p / 100)"),
+    ("torch.zeros(size=(n, *s), dtype=d)", "torch.zeros((n, *s), dtype=d)"),
 ]
 
 DIFFERENT = [
@@ -64,6 +77,23 @@ DIFFERENT = [
     ("loss: float", "loss: float | None"),
     ("return TABLE[index]", "TABLE[index]"),  # a return the code does not have
     ("x = TABLE[index]", "return TABLE[index]"),
+    # the traps next to each rewrite
+    ("range(1, n + 1)", "range(n + 1)"),
+    ("x.to(torch.float16)", "x.float()"),
+    ("q.amax(dim=0)", "q.max(dim=1).values"),
+    ("q.max(1)[1]", "q.amax(1)"),
+    ("q.max(dim=1).indices", "q.amax(dim=1)"),
+    ("q.max(dim=1, keepdim=True).values", "q.amax(dim=1)"),
+    ("~done", "1.0 - done.float()"),
+    ("done.float()", "1.0 - done.float()"),
+    ("p.requires_grad = True", "p.requires_grad_(False)"),
+    ("if int(r) > d:", "if float(r) > d:"),
+    ("LazyLinear(3136)", "nn.LazyLinear(512)"),
+    ("nn.LazyLinear(512)", "nn.Linear(3136, 512)"),
+    ("t = int(p / n * 100)", "t = int(n * p / 100)"),
+    ("t = int(n // 100 * p)", "t = int(n * p / 100)"),
+    ("x.float() / 255", "x.float().div_(255)"),
+    ("f(a, b[0], b[1], b[2])", "f(a, *b)"),
 ]
 
 
@@ -142,3 +172,17 @@ def test_a_one_letter_typo_of_a_long_word_is_right_and_more_is_close():
     assert graders.grade_recall(answers, "the Belmann equasion").verdict == "close"
     # a short word has no typo to spare: 'max' for 'min' is another answer
     assert graders.grade_recall(["max"], "mix").verdict == "wrong"
+
+
+def test_the_code_around_the_blank_is_the_fragment_in_its_place():
+    from palace.review.cloze_grade import code_around
+
+    source = "def act(self, space):\n    return self.map(int(space.sample()))\n"
+    around = code_around(source, "space.sample()")
+    for typed in ("int(space.sample())", "return self.map(int(space.sample()))",
+                  "self.map(int(space.sample()))"):
+        assert graders.grade_cloze("space.sample()", typed, around=around).right, typed
+    for typed in ("int(space.sample()) + 1", "self.map(space.sample())", "return int(space)"):
+        assert graders.grade_cloze("space.sample()", typed, around=around).verdict == "wrong"
+    # whole tokens only: 'max(dim=1)' is not inside 'argmax(dim=1)'
+    assert code_around("a = q.argmax(dim=1)\n", "max(dim=1)") == ()

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import ast
 import re
 from collections.abc import Sequence
+from functools import cache
 
 from palace.review.answers import char_diff, clean, spelling_slip
 from palace.review.code_match import canonical, same_code
@@ -31,8 +33,33 @@ _PROSE_BEFORE_CODE = re.compile(r"^(?:with|using|use|pass|passing|set|setting|vi
                                 re.IGNORECASE)
 
 
+@cache
+def code_around(source: str, fragment: str) -> tuple[str, ...]:
+    """The pieces of `source` that hold the whole fragment and more, on one line: a learner
+    who types the code around the blank too ('int(action_space.sample())', the whole
+    'return …' line) gave the fragment, in its place. Each is an expression or a simple
+    statement of the source's own tree, so only the real surrounding code counts."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return ()
+    squeeze = " ".join(fragment.split())
+    found: list[str] = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.expr | ast.Return | ast.Assign | ast.AugAssign |
+                          ast.AnnAssign | ast.Expr):
+            continue
+        segment = ast.get_source_segment(source, node) or ""
+        if "\n" in segment or len(segment) > 200:
+            continue
+        compact = " ".join(segment.split())
+        if compact != squeeze and re.search(rf"(?<!\w){re.escape(squeeze)}(?!\w)", compact):
+            found.append(segment)  # whole tokens: 'max(dim=1)' is not inside 'argmax(dim=1)'
+    return tuple(dict.fromkeys(found))
+
+
 def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
-                accept: Sequence[str] = ()) -> Grade:
+                accept: Sequence[str] = (), around: Sequence[str] = ()) -> Grade:
     """The hidden fragment of the live source (or one of the prompt's `accept` writings),
     compared as code where both parse (palace/review/code_match.py: keyword or positional
     arguments, commuted operands, torch.float for torch.float32 and the like are the same
@@ -51,6 +78,8 @@ def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
 
     if same(fragment) or any(same(other) for other in accept):
         return Grade("right", fragment, credit=1.0)
+    if canonical(text) is not None and any(same_code(text, piece) for piece in around):
+        return Grade("right", fragment, "the blank, with the code around it", 1.0)
     if any(same(trap) for trap in traps):
         return Grade("wrong", fragment, TRAP_NOTE)
     if typed.casefold() == expected.casefold():

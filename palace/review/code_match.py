@@ -30,6 +30,7 @@ import ast
 import re
 from typing import Any
 
+from palace.review.code_rewrites import rewrite
 from palace.review.code_signatures import (
     _PARAM,
     _ROOTS,
@@ -140,10 +141,14 @@ class _Canon:
         self._terms(node, 1, terms)
         return ("sum", tuple(sorted(terms, key=_key)))
 
-    def _factors(self, node: ast.AST, out: list) -> None:
+    def _factors(self, node: ast.AST, out: list, over: list) -> None:
+        """A chain of * and / as numerator and denominator factors: a / b * c is a * c / b."""
         if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult):
-            self._factors(node.left, out)
-            self._factors(node.right, out)
+            self._factors(node.left, out, over)
+            self._factors(node.right, out, over)
+        elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
+            self._factors(node.left, out, over)
+            self._factors(node.right, over, out)
         else:
             out.append(self(node))
 
@@ -157,10 +162,17 @@ class _Canon:
     def _BinOp(self, node: ast.BinOp) -> Any:
         if isinstance(node.op, ast.Add | ast.Sub) and not self._concatenates(node):
             return self._sum(node)
-        if isinstance(node.op, ast.Mult):
+        if isinstance(node.op, ast.Mult | ast.Div):
+            # True division commutes with * over the reals: percent / 100 * size is
+            # size * percent / 100. In floats the last bit may differ, and int() of it by one
+            # in rare cases (29 / 100 * 100 is 28.999…); that is not the idea a cloze tests
+            # (where the percent goes), so the two are one answer. // and % stay themselves.
             factors: list = []
-            self._factors(node, factors)
-            return ("product", tuple(sorted(factors, key=_key)))
+            over: list = []
+            self._factors(node, factors, over)
+            if not over:
+                return ("product", tuple(sorted(factors, key=_key)))
+            return ("fraction", tuple(sorted(factors, key=_key)), tuple(sorted(over, key=_key)))
         if isinstance(node.op, ast.BitOr) and self.annotation:
             members: list = []
             self._union(node, members)
@@ -259,6 +271,9 @@ class _Canon:
         keywords: dict[str, Any] = {}
         for keyword in node.keywords:
             name = keyword.arg
+            if name == varargs and varargs in _SHAPE_VARARGS and torchy and not extra:
+                extra = [keyword.value]  # zeros(size=(n, m)) is zeros(n, m)
+                continue
             if name in bound or name in keywords:
                 return None
             if name in kinds and kinds[name] in (_PARAM.POSITIONAL_OR_KEYWORD,
@@ -324,7 +339,7 @@ def canonical(text: str) -> Any:
     if tree is None:
         return None
     try:
-        return _Canon()(tree.body)
+        return _Canon()(rewrite(tree).body)
     except RecursionError:
         return None
 

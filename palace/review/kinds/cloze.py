@@ -56,10 +56,17 @@ class Cloze(PromptKind):
         return next((i for i, line in enumerate(view.lines) if BLANK in line), 0)
 
     def grade(self, prompt: Any, given: str, context: Mapping[str, Any]) -> Grade:
+        from palace.live_code import live_source
         from palace.review import graders
+        from palace.review.cloze_grade import code_around
 
+        try:
+            around = code_around(live_source(prompt.code), prompt.fragment or "")
+        except Exception:  # noqa: BLE001 - a source that cannot be read: the fragment alone
+            around = ()
         return graders.grade_cloze(prompt.fragment or "", given, traps=tuple(getattr(prompt, "traps", ()) or ()),
-                                   accept=tuple(getattr(prompt, "accept", ()) or ()))
+                                   accept=tuple(getattr(prompt, "accept", ()) or ()),
+                                   around=around)
 
     def anki_answer(self, prompt: Any, view: Any) -> str:
         return prompt.fragment

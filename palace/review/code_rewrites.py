@@ -1,0 +1,148 @@
+"""Spellings of the same torch code, rewritten to one form before a cloze is compared.
+
+code_match.py compares canonical `ast` trees; this pass runs first and turns each spelling
+below into the one the other side may use. Each rewrite keeps the value the code computes, and
+each has a trap beside it that stays different (tests/answer_corpus/forms.toml):
+
+- `range(0, n)` is `range(n)` (`range(1, n)` stays itself);
+- `x.to(torch.float32)`, `x.to(dtype=torch.float)`, `x.type(torch.float32)` are `x.float()`
+  (another dtype stays itself);
+- `x.max(d).values`, `x.max(dim=d)[0]`, `x.amax(d)` are `x.amax(dim=d)` (and min/amin); a
+  different dim, `argmax`, `.indices` or `[1]` stay themselves;
+- `(~x).float()` is `1 - x.float()`: in this project's clozes `~` only ever negates a bool
+  mask (`done`), where the two are the same numbers; `x.float()` without the `1 -` stays wrong;
+- `p.requires_grad = v` is `p.requires_grad_(v)`;
+- `float(x)` as an operand of a comparison is `x` (a number compares the same as a float;
+  `int(x)` truncates, so it stays itself);
+- a bare class name of torch.nn or torch.optim (`LazyLinear`, `RMSprop`) is `nn.LazyLinear`,
+  `optim.RMSprop`, as after `from torch.nn import LazyLinear`.
+
+Decided and left different: `nn.LazyLinear(512)` is not `nn.Linear(3136, 512)`. They end as
+the same layer after the first forward pass, but before it the lazy one has no weights (a
+state_dict cannot load into it, the optimizer cannot be built on it): a different module.
+`f(*batch)` is not `f(batch[0], batch[1], batch[2])`: the code does not say how long batch is.
+`x.div_(y)` is not `x / y` nor `x.div(y)`: on a fresh tensor they give the same numbers, but
+a prompt may ask for the in-place call itself (plumb-line.underscore-tail.cloze-div); where
+`/` is as good, the prompt says so in its `accept`.
+
+Nothing here imports or runs what the learner typed: names are looked up only through
+code_signatures.py's fixed table.
+"""
+
+from __future__ import annotations
+
+import ast
+import copy
+
+from palace.review.code_signatures import _identity, _resolve
+
+_FLOAT32 = ("dtype", "torch.float32")
+
+
+def _dtype(node: ast.AST) -> tuple | None:
+    path = []
+    while isinstance(node, ast.Attribute):
+        path.append(node.attr)
+        node = node.value
+    if not isinstance(node, ast.Name):
+        return None
+    return _identity(_resolve((node.id, *reversed(path))))
+
+
+def _method(node: ast.AST, *names: str) -> bool:
+    return isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and \
+        node.func.attr in names
+
+
+def _call(receiver: ast.expr, name: str, args: list, keywords: list | None = None) -> ast.Call:
+    return ast.Call(ast.Attribute(receiver, name, ast.Load()), args, keywords or [])
+
+
+def _reduce_dim(node: ast.Call) -> ast.expr | None:
+    """The dim of `x.max(d)` / `x.max(dim=d)` when that is all it is given (an explicit
+    `keepdim=False` is the default)."""
+    keywords = [k for k in node.keywords if not (
+        k.arg == "keepdim" and isinstance(k.value, ast.Constant) and k.value.value is False)]
+    if len(node.args) == 1 and not keywords:
+        return node.args[0]
+    if not node.args and len(keywords) == 1 and keywords[0].arg == "dim":
+        return keywords[0].value
+    return None
+
+
+class _Rewrite(ast.NodeTransformer):
+    def visit_Call(self, node: ast.Call) -> ast.AST:
+        self.generic_visit(node)
+        func = node.func
+        if isinstance(func, ast.Name) and func.id == "range" and len(node.args) == 2 and \
+                not node.keywords and isinstance(node.args[0], ast.Constant) and \
+                node.args[0].value == 0 and type(node.args[0].value) is int:
+            return ast.Call(func, [node.args[1]], [])
+        if not isinstance(func, ast.Attribute):
+            return node
+        receiver, name = func.value, func.attr
+        if name in ("to", "type"):
+            dtypes = [*node.args, *(k.value for k in node.keywords if k.arg == "dtype")]
+            if len(dtypes) == 1 and len(node.args) + len(node.keywords) == 1 and \
+                    _dtype(dtypes[0]) == _FLOAT32:
+                return _call(receiver, "float", [])
+        if name in ("amax", "amin") and (dim := _reduce_dim(node)) is not None:
+            return _call(receiver, name, [], [ast.keyword("dim", dim)])
+        if name == "float" and not node.args and not node.keywords and \
+                isinstance(receiver, ast.UnaryOp) and isinstance(receiver.op, ast.Invert):
+            return ast.BinOp(ast.Constant(1), ast.Sub(), _call(receiver.operand, "float", []))
+        return node
+
+    def _reduced(self, node: ast.AST) -> ast.AST | None:
+        """`x.max(d)` (a values-and-indices pair) whose values are taken: `x.amax(dim=d)`."""
+        if _method(node, "max", "min") and (dim := _reduce_dim(node)) is not None:  # type: ignore[arg-type]
+            name = "amax" if node.func.attr == "max" else "amin"  # type: ignore[attr-defined]
+            return _call(node.func.value, name, [], [ast.keyword("dim", dim)])  # type: ignore
+        return None
+
+    def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
+        self.generic_visit(node)
+        if node.attr == "values" and (reduced := self._reduced(node.value)) is not None:
+            return reduced
+        return node
+
+    def visit_Subscript(self, node: ast.Subscript) -> ast.AST:
+        self.generic_visit(node)
+        if isinstance(node.slice, ast.Constant) and node.slice.value == 0 and \
+                type(node.slice.value) is int and (reduced := self._reduced(node.value)):
+            return reduced
+        return node
+
+    def visit_Assign(self, node: ast.Assign) -> ast.AST:
+        self.generic_visit(node)
+        target = node.targets[0] if len(node.targets) == 1 else None
+        if isinstance(target, ast.Attribute) and target.attr == "requires_grad":
+            return ast.Expr(_call(target.value, "requires_grad_", [node.value]))
+        return node
+
+    def visit_Compare(self, node: ast.Compare) -> ast.AST:
+        self.generic_visit(node)
+
+        def plain(operand: ast.expr) -> ast.expr:
+            if isinstance(operand, ast.Call) and isinstance(operand.func, ast.Name) and \
+                    operand.func.id == "float" and len(operand.args) == 1 and \
+                    not operand.keywords and not isinstance(operand.args[0], ast.Starred):
+                return operand.args[0]
+            return operand
+
+        node.left = plain(node.left)
+        node.comparators = [plain(c) for c in node.comparators]
+        return node
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if isinstance(node.ctx, ast.Load) and node.id[:1].isupper():
+            for root in ("nn", "optim"):
+                found = _resolve((root, node.id))
+                if isinstance(found, type):
+                    return ast.Attribute(ast.Name(root, ast.Load()), node.id, ast.Load())
+        return node
+
+
+def rewrite(tree: ast.Module) -> ast.Module:
+    """The tree with every spelling above in its one form (a copy: the input is kept)."""
+    return ast.fix_missing_locations(_Rewrite().visit(copy.deepcopy(tree)))

@@ -114,7 +114,8 @@ def test_palace_check_places_the_grading_fields():
     assert problems("cloze", {"fragment": "max(dim=1)", "accept": ["max(1)"],
                               "traps": ["max(dim=0)"]}) == []
     assert "is also a right answer" in problems("recall", {"answers": ["s′"], "traps": ["S′"]})[0]
-    assert "accept is for cloze" in problems("recall", {"answers": ["x"], "accept": ["y"]})[0]
+    assert "accept is for choice or cloze" in problems("recall", {"answers": ["x"],
+                                                                  "accept": ["y"]})[0]
     assert "traps are for" in problems("choice", {"traps": ["a"]})[0]
     assert problems("recall", {"answers": ["1"], "tolerance": 2})[0].startswith("room.toml:7: ")
     assert problems("peg", {"tolerance": 0.1})

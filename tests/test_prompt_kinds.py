@@ -113,7 +113,8 @@ def test_palace_check_runs_the_kinds_own_check_and_field_rules(tmp_path, backwar
     assert found == {
         (line_of["word ="], f"{where}: a word to reverse needs 2 letters"),
         (line_of["wrod ="], f"{where} (backwards): unknown key 'wrod' (did you mean 'word'?)"),
-        (line_of["accept ="], f"{where}: accept is for cloze prompts (recall lists its answers)"),
+        (line_of["accept ="], f"{where}: accept is for choice or cloze prompts (recall lists its "
+                                 "answers)"),
     }
 
 

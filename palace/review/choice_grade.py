@@ -29,7 +29,8 @@ _LETTER_PREFIX = re.compile(r"^\(?([a-z])\s*[).:]\s+")
 
 
 def grade_choice(options: Sequence[str], answer: str, given: str,
-                 option_order: Sequence[int] | None = None) -> Grade:
+                 option_order: Sequence[int] | None = None,
+                 accept: Sequence[str] = ()) -> Grade:
     """The shown letter of the right option, or the option's text, or the unique start of it.
 
     `option_order[k]` is the index (in `options`) of the option shown with letter k; the
@@ -87,11 +88,41 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
             return Grade("close", shown, "a spelling slip", 0.5,
                          char_diff(typed_text, texts[right_index]))
         return chosen(slips[0])
+    if (index := option_by_key(typed, accept, len(options))) is not None:
+        return chosen(index)  # a phrase the prompt's `accept` gives for one option
     if (index := _option_by_words(typed, options)) is not None:
         return chosen(index)
     if (index := option_by_meaning(typed, options)) is not None:
         return chosen(index)  # the learner's own words for one option (choice_words.py)
     raise AskAgain(f"that names no option: type {letters} or the start of an option")
+
+
+_KEY = re.compile(r"^\s*([a-z])\s*:\s*(\S.*)$")
+
+
+def option_keys(accept: Sequence[str]) -> list[tuple[int, str]]:
+    """A choice prompt's `accept` entries, 'c: linear time': (option index, phrase)."""
+    keys = []
+    for entry in accept:
+        if isinstance(entry, str) and (m := _KEY.match(entry.casefold())):
+            keys.append((ord(m.group(1)) - ord("a"), m.group(2)))
+    return keys
+
+
+def option_by_key(typed: str, accept: Sequence[str], n: int) -> int | None:
+    """The one option whose key phrase the answer says, word for word by key words, with no
+    negation the phrase lacks ('not linear time' names nothing; a leading 'no,' that replies
+    to a yes/no question is no negation of the phrase)."""
+    words = f" {key_words(typed)} "
+    reply = re.sub(r"^\s*(?:no|yes)\s*[,:;]", " ", clean(typed).casefold())
+    negations = len(_NEGATION.findall(normalise_text(reply)))
+    named = set()
+    for index, phrase in option_keys(accept):
+        key = key_words(phrase)
+        if 0 <= index < n and key and f" {key} " in words and \
+                negations <= len(_NEGATION.findall(normalise_text(phrase))):
+            named.add(index)
+    return named.pop() if len(named) == 1 else None
 
 
 def _option_by_words(typed: str, options: Sequence[str]) -> int | None:

@@ -36,7 +36,10 @@ _STOP = frozenset("""a an the of to in on at by for from with and or as is are w
 being it its it's this that these those there here they them their we you i he she his her do
 does did doing so then than which who whom what when where how just also very each into onto
 upon about would will can could should may might must has have had any some s t""".split())
-_NEGATIONS = frozenset({"not", "no", "never", "none", "without", "nor", "nothing", "neither"})
+_NEGATIONS = frozenset({"not", "no", "never", "without", "nor", "neither"})
+# 'does nothing', 'computes nothing': the thing said is that nothing happens, so these assert
+# 'not' and a word of their own, and rule out none of the words after them.
+_NOTHING = frozenset({"nothing", "none"})
 _SCOPE_ENDS = frozenset({"but", "so", "because", "since", "while", "whereas", "yet", "and",
                          "only"})
 _SCOPE_WORDS = 6  # a negation rules out at most this many content words after it
@@ -47,12 +50,27 @@ _SYNONYMS = {stem: group[0] for group in (
     ("min", "smallest", "lowest", "minimum", "least", "argmin"),
     ("network", "net"),
     ("next", "immedi"),
-    ("error", "except", "rais"),
+    ("error", "except", "rais", "fail", "crash"),
     ("repeat", "reproduc"),
     ("multipli", "x"),
     ("divid", "split"),
     ("inplac",),
+    # a small domain lexicon: the words people use for the same idea in this palace
+    ("move", "motion", "movement", "direct", "veloc", "speed", "fast"),
+    ("accumul", "add", "sum", "onto", "pile"),
+    ("bound", "clip", "cap", "limit"),
+    ("noth", "noop"),
+    ("huge", "big", "larg", "outlier"),
+    ("stabl", "stabil", "steadi"),
+    ("reward", "point"),
+    ("mean", "averag"),
+    ("root", "sqrt"),
+    ("final", "last"),
 ) for stem in group}
+# Phrases of the same lexicon that are not one word each ('moving average' is no motion).
+_PHRASES = ((re.compile(r"\bmoving\s+average"), "running average"),
+            (re.compile(r"\bo\s*\(\s*n\s*\)"), " linear time "),
+            (re.compile(r"\b(?:g|gradients?)\s*(?:²|\^\s*2|\*\*\s*2)"), " squared gradient "))
 _GREEK = {"ε": " epsilon ", "γ": " gamma ", "θ": " theta ", "δ": " delta ", "α": " alpha "}
 _CONTRACTIONS = ((re.compile(r"\bcan't\b"), "can not"), (re.compile(r"\bwon't\b"), "will not"),
                  (re.compile(r"n't\b"), " not"))
@@ -87,6 +105,8 @@ def words(text: str) -> Words:
     for letter, name in _GREEK.items():
         text = text.replace(letter, name)
     text = re.sub(r"\bin[\s-]+place\b", "inplace", text)
+    for pattern, replacement in _PHRASES:
+        text = pattern.sub(replacement, text)
     text = re.sub(r"\b(?:rather\s+than|instead\s+of)\b", " not ", text)
     positive: set[str] = set()
     negated: set[str] = set()
@@ -110,6 +130,9 @@ def words(text: str) -> Words:
                 positive.add("not")
                 scope, ruled_out = _SCOPE_WORDS, 0
                 continue
+            if word in _NOTHING:
+                positive.update(("not", "noth"))
+                continue
             if word in _SCOPE_ENDS and ruled_out:
                 scope = 0  # 'not random but greedy'; 'not because …' still negates what follows
             if word in _SCALE_WORDS:
@@ -131,7 +154,7 @@ def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
     """The index of the one option the answer's own words clearly name, else None."""
     answer = words(typed)
     evidence = answer.positive - {"not"}
-    if not evidence or len(options) < 2:
+    if not (evidence or answer.negated) or len(options) < 2:
         return None
     if _BARE_CONTRAST.match(clean(typed)):
         return None  # 'past vs future' names both sides, not which is which: ask again
@@ -144,16 +167,22 @@ def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
 
     scores, covered, unique = [], [], []
     for option in own:
-        blocked = bool(answer.negated & option.positive) or bool(answer.positive &
-                                                                option.negated)
-        hits = [t for t in evidence if t in option.all]
-        scores.append(-1.0 if blocked else sum(weight(t) for t in hits))
-        covered.append(len(hits) / len(evidence))
-        unique.append(sum(1 for t in hits if weight(t) == 1.0))
+        # a word the answer rules out that the option rules out too is agreement ('no motion
+        # information' and 'not which way or how fast it moves'); one the option asserts and
+        # the answer rules out (or the other way round) counts against it
+        hits = [t for t in evidence if t in option.all] + [
+            t for t in answer.negated if t in option.negated]
+        against = (answer.negated & option.positive) | (answer.positive & option.negated)
+        scores.append(sum(weight(t) for t in hits) - sum(max(weight(t), 0.5) for t in against))
+        covered.append(min(len(hits) / max(len(evidence), 1), 1.0))
+        unique.append(sum(1 for t in hits if weight(t) == 1.0 and t not in against))
     best = max(range(n), key=scores.__getitem__)
     rest = max(score for i, score in enumerate(scores) if i != best)
-    if scores[best] < 1.0 or scores[best] - rest < 0.5 or covered[best] < 0.5:
+    rivals = max((unique[i] for i in range(n) if i != best), default=0)
+    # a clear margin; a smaller one where only the best option has words of its own
+    margin = 0.25 if unique[best] and not rivals else 0.5
+    if scores[best] < 1.0 or scores[best] - rest < margin or covered[best] < 0.5:
         return None
-    if any(unique[i] for i in range(n) if i != best):
-        return None  # the answer also has words only another option has: ask again
+    if rivals and rivals >= unique[best]:
+        return None  # the answer has as many words only another option has: ask again
     return best

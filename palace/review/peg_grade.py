@@ -9,6 +9,22 @@ from palace.review.answers import char_diff, clean, normalise_text, spelling_sli
 from palace.review.numbers import digit_words, read_number
 from palace.review.verdicts import Grade
 
+# '32 (moon)', '95 (b, l)': a note in brackets after the number, with no digit in it;
+# "it's 84", 'the number is 84': words before it.
+_NOTE_TAIL = re.compile(r"^(.*?\S)\s*\([^()\d]*\)\s*\.?$")
+_SAID_BEFORE = re.compile(r"^(?:it\s*'?s|it\s+is|that\s*'?s|that\s+is|the\s+number\s+is|"
+                          r"the\s+answer\s+is)\s+", re.IGNORECASE)
+
+
+def _number_said(given: str) -> str:
+    """The number part of a to_number answer: a bracketed note after it and 'it's' before it
+    are not digits of the peg."""
+    text = clean(given).replace("’", "'").strip()
+    if (m := _NOTE_TAIL.match(text)) is not None:
+        text = m.group(1)
+    return _SAID_BEFORE.sub("", text)
+
+
 _ARTICLES = {"the", "a", "an", "some", "two", "big", "my"}
 _VOWELS = set("aeiouy")
 
@@ -32,6 +48,7 @@ def grade_peg(
     ('shoes' is 60, not 6). Bare consonants such as 'fr' are not words. to_number: the digits
     of the palace's word, exactly ('01' ≠ '1')."""
     if direction == "to_number":
+        given = _number_said(given)
         typed = "".join(clean(given).split()).rstrip(".!%")  # '20 %' for the fill percentage
         typed = digit_words(clean(given)) or typed  # 'zero zero', 'double zero' for 00
         if not typed:

@@ -45,10 +45,12 @@ def _same(a: float, b: float, tolerance: float) -> bool:
     return compare_numbers(a, b, tolerance) == "right"
 
 
-def _numbers_match(given: str, answer: str, tolerance: float) -> bool | None:
+def _numbers_match(given: str, answer: str, tolerance: float,
+                   bare_percent: bool = False) -> bool | None:
     """None when the answer is not a number (or the typed text holds none); else whether they
-    are the same number. An expected '79 %' also takes '79' (a percentage without its sign)
-    and '0.79'; 'every 65 episodes' is 65; '7,056 and 28,224' needs both, in order."""
+    are the same number. An expected '79 %' also takes '0.79', and '79' (a percentage without
+    its sign) where the prompt asks for a percentage (`bare_percent`: '5' is not ε = 0.05);
+    'every 65 episodes' is 65; '7,056 and 28,224' needs both, in order."""
     typed, expected = read_number(clean(given)), read_number(clean(answer))
     if expected is None:
         wanted = numbers_in(clean(answer))
@@ -67,7 +69,7 @@ def _numbers_match(given: str, answer: str, tolerance: float) -> bool | None:
             return False
         typed = Number(lone[0])
     candidates = [typed.value]
-    if expected.percent and not typed.percent:
+    if expected.percent and not typed.percent and bare_percent:
         candidates.append(typed.value / 100)
     return any(_same(v, expected.value, tolerance) for v in candidates)
 
@@ -76,14 +78,20 @@ _NEGATION = re.compile(r"\b(?:not|no|never|isn't|aren't|without|except|rather|in
 
 
 def _names(given_key: str, answer_key: str, trap_keys: Sequence[str], given: str,
-           accepted_keys: Sequence[str]) -> bool:
+           accepted_keys: Sequence[str], answer: str = "") -> bool:
     """The accepted answer said with a few more words ('computing the Bellman targets' for
     'the Bellman target', 'off-policy learning'): never with a negation, or a trap in the
     words left once the accepted answers are taken out ("next state s'" is fine, "s" alone
-    is the trap)."""
+    is the trap). A one-word answer must be there as that word, or its plural, not by its stem
+    alone: 'binning the states' names 'binning', 'bin packing' is another idea."""
     words, wanted = given_key.split(), answer_key.split()
     extra = len(words) - len(wanted)
     if len(answer_key) < 3 or not 1 <= extra <= 3:
+        return False
+    own = normalise_text(answer).split()
+    if len(wanted) == 1 and len(own) == 1 and not {own[0], own[0] + "s", own[0] + "es",
+                                                   re.sub(r"e?s$", "", own[0])} & set(
+            normalise_text(given).split()):
         return False
     # A negation the accepted answer has itself is fine ('no pooling at all' for 'no pooling').
     if len(_NEGATION.findall(given_key)) > len(_NEGATION.findall(answer_key)):
@@ -128,22 +136,42 @@ def _split_negated(given: str) -> tuple[str, list[str]] | None:
 _PAREN_TAIL = re.compile(r"^(.*\S)\s*\(([^()]*)\)\s*\.?$")
 
 
+_PERCENT_OF = re.compile(r"^(.+?)\s*(?:%|percent)\s+of\s+(.+)$", re.IGNORECASE)
+_LABEL_SIDE = re.compile(r"^[^\W\d][\w′'.\s]{0,24}$")  # 'lr', 'γ', 'batch size', 'ε'
+
+
+def _side_value(side: str) -> float | None:
+    if (m := _PERCENT_OF.match(side)) is not None:  # '20% of 200' is 40
+        part, whole = read_number(m.group(1)), read_number(m.group(2))
+        return None if part is None or whole is None else part.value * whole.value / 100
+    number = read_number(side)
+    return None if number is None else number.value
+
+
 def _equation_value(given: str) -> str | None:
-    """'210*160 = 33600', '0.99^10 = 0.904': one number when every side agrees."""
+    """'210*160 = 33600', '0.99^10 = 0.904', '20% of 200 = 40', 'lr = 2.5e-4': the last
+    number when every side that holds a number agrees; a side that is only a name (no digit)
+    labels the number. None when a side is neither, or two numbers disagree."""
     sides = [side.strip() for side in given.split("=")]
     if len(sides) < 2 or not all(sides):
         return None
-    values = [read_number(side) for side in sides]
-    if any(v is None for v in values):
+    values = []
+    for side in sides:
+        value = _side_value(side)
+        if value is None and not _LABEL_SIDE.match(side):
+            return None
+        values.append(value)
+    if values[-1] is None:
         return None
-    last = values[-1].value  # type: ignore[union-attr]
-    if all(abs(v.value - last) <= 0.006 * abs(last) + 1e-12 for v in values):  # type: ignore
+    last = values[-1]
+    if all(v is None or abs(v - last) <= 0.006 * abs(last) + 1e-12 for v in values):
         return sides[-1]
     return None
 
 
 def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
-                traps: Sequence[str] = (), tolerance: float = 0.0) -> Grade:
+                traps: Sequence[str] = (), tolerance: float = 0.0,
+                bare_percent: bool = False) -> Grade:
     """Grade against accepted texts (numbers numerically, the rest normalised)."""
     if not clean(given):
         return Grade("wrong", shown, "no answer")
@@ -155,15 +183,17 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
     if split is not None:  # 'q_online, not q_target': right answer asserted, a wrong one ruled out
         positive, negated = split
         for part in negated:
-            if _text_grade(part, accepted, shown, tolerance=tolerance).right:
+            if _text_grade(part, accepted, shown, tolerance=tolerance,
+                           bare_percent=bare_percent).right:
                 return Grade("wrong", shown, f"you ruled out the answer: {part[:40]}")
         if not positive:
             return Grade("wrong", shown, "say what it is, not only what it is not")
-        return _text_grade(positive, accepted, shown, traps=traps, tolerance=tolerance)
+        return _text_grade(positive, accepted, shown, traps=traps, tolerance=tolerance,
+                           bare_percent=bare_percent)
     trap_keys = [key_words(trap) for trap in traps]
     any_number = False
     for answer in accepted:
-        match = _numbers_match(given, answer, tolerance)
+        match = _numbers_match(given, answer, tolerance, bare_percent)
         if match:
             return Grade("right", shown, credit=1.0)
         if match is not None:  # both numbers, not the same: '1' is not '-1' in any spelling
@@ -180,14 +210,20 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
             return Grade("right", shown, credit=1.0)  # 'RMS prop', 'SpaceInvaders'
     accepted_keys = [key_words(answer) for answer in accepted]
     for answer in accepted:
-        if _names(given_key, key_words(answer), trap_keys, given, accepted_keys) and \
+        if _names(given_key, key_words(answer), trap_keys, given, accepted_keys, answer) and \
                 read_number(clean(answer)) is None:
             return Grade("right", shown, credit=1.0)
     # '0.00025 (2.5e-4)', "s′ (the next state)": the answer with a restatement after it;
     # '210*160 = 33600': a worked answer. Each is graded by its own answer part.
     for part in _alternate_parts(clean(given)):
-        if _text_grade(part, accepted, shown, traps=traps, tolerance=tolerance).right:
+        if _text_grade(part, accepted, shown, traps=traps, tolerance=tolerance,
+                       bare_percent=bare_percent).right:
             return Grade("right", shown, credit=1.0)
+    if (m := _ABSENT_TAIL.match(clean(given))) is not None and not _text_grade(
+            m.group(2), accepted, shown, tolerance=tolerance).right and _text_grade(
+            m.group(1), accepted, shown, traps=traps, tolerance=tolerance,
+            bare_percent=bare_percent).right:
+        return Grade("right", shown, credit=1.0)  # what it lacks is not the answer itself
     if any_number:
         return Grade("wrong", shown, "a different number")
     trap_texts = {normalise_text(trap) for trap in traps}
@@ -219,6 +255,10 @@ def _alternate_parts(given: str) -> list[str]:
     return parts
 
 
+# 'the reward r, no future term': the answer, then what it lacks
+_ABSENT_TAIL = re.compile(r"^(.*?\w.*?)\s*[,;]\s*(?:no|without)\s+([^,;]+)$", re.IGNORECASE)
+
+
 # ---------------------------------------------------------------- one grader per kind
 
 
@@ -229,8 +269,8 @@ def _of_the_question(given: str, question: str) -> str:
     """'2 of 6' (or '2 out of the 6 actions') answers 'how many of the 6 …?' with 2, when 6 is
     the question's own total; any other total is the learner's and stays in the answer."""
     m = _OF_TOTAL.match(clean(given))
-    if not m or not question:
-        return given
+    if not m or not question or "=" in m.group(3):
+        return given  # '20% of 200 = 40' is a worked sum, graded by its result
     count, total = read_number(m.group(1)), read_number(m.group(2))
     in_question = [float(n) for n in re.findall(r"(?<![\w.])\d+(?:\.\d+)?(?![\w])", question)]
     if count is None or total is None or not any(
@@ -258,8 +298,34 @@ def grade_recall(answers: Sequence[str], given: str, *, traps: Sequence[str] = (
     if _labels_swapped(given, question):
         return Grade("wrong", shown, "the figures go in the question's order")
     return _text_grade(_of_the_question(given, question), answers, shown, traps=traps,
-                       tolerance=tolerance)
+                       tolerance=tolerance, bare_percent=_asks_percent(answers, question))
 
+
+def _asks_percent(answers: Sequence[str], question: str) -> bool:
+    """The prompt asks for a percentage: its shown answer is one, or its question says so."""
+    shown = read_number(clean(answers[0])) if answers else None
+    return bool(shown is not None and shown.percent or
+                re.search(r"%|\bper\s*cent|\bpercentage", question, re.IGNORECASE))
+
+
+
+_LEADING_SHAPE = re.compile(r"^\s*([\[(][\d\s,]+[\])])\s*[:,;-]?\s*(.*)$")
+_DIGITS = re.compile(r"(?<![\w.])\d+(?![\w.])")  # uint8's 8 is a name, not a figure
+
+
+def _shape_with_note(given: str, shape: tuple[int, ...]) -> tuple[int, ...] | None:
+    """'(6, 3): 6 states, 3 Q-values', '(4, 84, 84) uint8': a bracketed shape, then a note.
+    The note may name its sizes again (each one of the shape's) and a dtype; another shape, a
+    hedge ('or'), a size the shape lacks or a bracket in it and the answer is no shape."""
+    m = _LEADING_SHAPE.match(clean(given))
+    if m is None or (typed := parse_shape(m.group(1))) is None:
+        return None
+    note = m.group(2)
+    if re.search(r"[\[\]()]|\bor\b|\d\s*[x×*]\s*\d", note, re.IGNORECASE):
+        return None
+    if any(int(n) not in typed for n in _DIGITS.findall(note)):
+        return None
+    return typed
 
 
 _YES = {"yes", "true", "y", "1", "yep", "yeah", "correct", "it does", "they do"}
@@ -275,6 +341,8 @@ def grade_predict(expected: Any, given: str, *, traps: Sequence[str] = (),
         shape = tuple(int(v) for v in expected)
         shown = format_value(shape)
         typed = parse_shape(given)
+        if typed is None:
+            typed = _shape_with_note(given, shape)
         if typed is None:
             return Grade("wrong", shown, "not a shape" if clean(given) else "no answer")
         if typed == shape:

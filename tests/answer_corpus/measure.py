@@ -38,7 +38,8 @@ def main() -> int:
             for want in ("right", "wrong", "close", "ask"):
                 merged.setdefault(want, []).extend(case.get(want, []))
     counts = {"right": 0, "right rejected": 0, "wrong": 0, "wrong accepted": 0, "wrong close": 0,
-              "close": 0, "close missed": 0, "ask": 0, "ask missed": 0}
+              "close": 0, "close missed": 0, "ask": 0, "ask missed": 0, "right graded wrong": 0,
+              "right asked again": 0, "right close": 0, "wrong asked again": 0}
     for prompt in palace.prompts():
         case = cases.get(prompt.id)
         if case is None:
@@ -63,10 +64,14 @@ def main() -> int:
                 unfair = got != want
                 if want == "right" and got != "right":
                     counts["right rejected"] += 1
+                    counts[{"ask": "right asked again", "close": "right close"}.get(
+                        got, "right graded wrong")] += 1
                 elif want == "wrong" and got == "right":
                     counts["wrong accepted"] += 1
                 elif want == "wrong" and got == "close":
                     counts["wrong close"] += 1
+                elif want == "wrong" and got == "ask":
+                    counts["wrong asked again"] += 1
                 elif want == "close" and got != "close":
                     counts["close missed"] += 1
                 elif want == "ask" and got != "ask":
@@ -76,9 +81,11 @@ def main() -> int:
     right, wrong = counts["right"], counts["wrong"]
     print(f"{len(cases)} prompts, {right} right and {wrong} wrong answers")
     print(f"right answers rejected: {counts['right rejected']} "
-          f"({counts['right rejected'] / max(right, 1):.1%})")
+          f"({counts['right rejected'] / max(right, 1):.1%}): graded wrong "
+          f"{counts['right graded wrong']}, asked again {counts['right asked again']}, "
+          f"close {counts['right close']}")
     print(f"wrong answers accepted: {counts['wrong accepted']}; "
-          f"given a close: {counts['wrong close']}")
+          f"given a close: {counts['wrong close']}; asked again: {counts['wrong asked again']}")
     print(f"spelling slips not graded close: {counts['close missed']} of {counts['close']}")
     print(f"unclear answers not asked again: {counts['ask missed']} of {counts['ask']}")
     return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+import re
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
@@ -20,6 +21,7 @@ class Choice(PromptKind):
     placeholder = "the letter (a, b, …) or the option's text"
     fields = {"options": list, "answer": str}  # answer: the letter of the right option
     text_fields = frozenset({"options"})
+    takes_accept = True  # 'c: linear time': a phrase that names option c (docs/CONTENT.md)
 
     def check(self, checker: Any, where: str, card: dict[str, Any], prompt: dict[str, Any],
               at: At, shown: str) -> None:
@@ -29,6 +31,11 @@ class Choice(PromptKind):
         if len(options) < 2:
             checker.add(shown, at("options"), f"{where}: a choice needs at least 2 options")
         letters = LETTERS[: len(options)]
+        for entry in prompt.get("accept") or []:
+            m = re.match(r"^\s*([a-z])\s*:\s*\S", entry) if isinstance(entry, str) else None
+            if m is None or m.group(1) not in letters:
+                checker.add(shown, at("accept"), f"{where}: accept {entry!r} is not 'letter: "
+                            f"phrase' for an option (a..{letters[-1] if letters else 'a'})")
         if len(answer.strip()) != 1 or answer.strip().lower() not in letters:
             checker.add(shown, at("answer"), f"{where}: answer {answer!r} is not the letter of an "
                         f"option (a..{letters[-1] if letters else 'a'})")
@@ -54,7 +61,8 @@ class Choice(PromptKind):
         from palace.review import graders
 
         return graders.grade_choice(list(prompt.options or []), prompt.answer or "", given,
-                                    context.get("option_order"))
+                                    context.get("option_order"),
+                                    tuple(getattr(prompt, "accept", ()) or ()))
 
     def anki_answer(self, prompt: Any, view: Any) -> str:
         from palace.review import graders

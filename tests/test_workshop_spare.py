@@ -158,16 +158,19 @@ def test_nothing_is_left_running_when_the_process_exits_mid_check(tmp_path):
 
 def test_a_spare_whose_parent_is_killed_exits_by_itself(tmp_path):
     script = ("from palace.workshop import runner\nimport time\nrunner.warm_up()\n"
-              "assert runner.spare_ready(600)\nprint(runner.spare_pid(), flush=True)\ntime.sleep(600)\n")
+              "assert runner.spare_ready(600)\nprint(runner.spare_pid(), flush=True)\n"
+              "print(runner._spare[0].workdir, flush=True)\ntime.sleep(600)\n")
     parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
                               env={**os.environ, "PALACE_HOME": str(tmp_path)})
     try:
         assert parent.stdout is not None
         spare = int(parent.stdout.readline())
-        assert not gone(spare)
+        folder = Path(parent.stdout.readline().strip())
+        assert not gone(spare) and folder.is_dir()
         parent.kill()  # no exit hook runs
         parent.wait()
         assert wait_until(lambda: gone(spare), 30)
+        assert not folder.exists()  # the spare removed its own temp folder
     finally:
         parent.kill()
         parent.wait()

@@ -60,14 +60,34 @@ def load_learner(path: Path, name: str) -> Any:
 
 def _orphan_watch(parent: int) -> None:
     """End this process and its forked probe workers (its process group: the runner made it
-    a session leader) once the process that started it is gone: its time limit went with it."""
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
+    a session leader) once the process that started it is gone: its time limit went with it.
+    The temp folder the runner made for it goes too (named now, before any learner code runs,
+    and only if it is one: `palace-workshop-*` in the temp folder, holding PALACE_HOME)."""
+    import shutil
+    import tempfile
+
+    home = os.environ.get("PALACE_HOME", "")
+    workdir = os.path.dirname(os.path.realpath(home)) if home else ""
+    if not (workdir and os.path.basename(workdir).startswith("palace-workshop-")
+            and os.path.dirname(workdir) == os.path.realpath(tempfile.gettempdir())):
+        workdir = ""
+
+    def end() -> None:
+        if workdir:
+            shutil.rmtree(workdir, ignore_errors=True)
         if os.getpgrp() == os.getpid():
             os.killpg(os.getpid(), signal.SIGKILL)
         os._exit(3)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        end()
+    _ORPHANED.append(end)
     threading.Thread(target=watch, name="orphan-watch", daemon=True).start()
+
+
+_ORPHANED: list[Any] = []  # what ends this process once its parent is gone (_orphan_watch)
 
 
 def prepare(train: bool = True) -> None:
@@ -104,8 +124,8 @@ def main(argv: list[str]) -> int:
         prepare(train="--light" not in argv)
         emit({"type": "ready"})
         line = sys.stdin.readline()
-        if not line.strip():
-            return 0  # the parent went away
+        if not line.strip():  # the parent went away (it sends a job, or kills a spare)
+            _ORPHANED[0]()
         job = json.loads(line)
         argv = [str(job["exercise"]), str(job["file"]), str(job["levels"])]
     exercise_id, file_name, levels_text = argv[:3]

@@ -31,7 +31,8 @@ class Choice(PromptKind):
         if len(options) < 2:
             checker.add(shown, at("options"), f"{where}: a choice needs at least 2 options")
         letters = LETTERS[: len(options)]
-        for entry in prompt.get("accept") or []:
+        keys = prompt.get("accept")
+        for entry in keys if isinstance(keys, list) else []:  # not a list: the loader says so
             m = re.match(r"^\s*([a-z])\s*:\s*\S", entry) if isinstance(entry, str) else None
             if m is None or m.group(1) not in letters:
                 checker.add(shown, at("accept"), f"{where}: accept {entry!r} is not 'letter: "

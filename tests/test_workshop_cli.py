@@ -14,6 +14,13 @@ from palace.workshop.progress import load_progress, record_check
 from palace.workshop.source import reference_code, start_code
 
 
+@pytest.fixture(autouse=True)
+def no_check_server(monkeypatch):
+    """These checks run in-process, as before: none starts a check server that would outlive
+    the test (tests/test_workshop_server.py tests the server)."""
+    monkeypatch.setenv("PALACE_WORKSHOP_SERVER_IDLE", "0")
+
+
 def run(capsys, *argv):
     code = main(["workshop", *argv])
     out, err = capsys.readouterr()

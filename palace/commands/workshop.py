@@ -9,6 +9,12 @@
     palace workshop diff ID               your file against the starting file
     palace workshop reset ID              back to the starting file (yours kept as ID.py.bak)
     palace workshop solution ID [--give-up]  the project's own code, after a pass
+    palace workshop stop-server           stop the check server (see below)
+
+A one-shot `check` asks the Workshop's check server (palace/workshop/server.py) when one runs
+in this PALACE_HOME, so it answers as fast as the Workshop screen; when none does, it checks
+in a child of its own as before and starts one for the next check (`--no-server`, or
+$PALACE_WORKSHOP_SERVER_IDLE=0: neither). docs/WORKSHOP.md says what runs, where, how long.
 """
 
 from __future__ import annotations
@@ -22,7 +28,8 @@ import sys
 from palace.errors import PalaceError
 
 HELP = "write and repair the DQN yourself: exercises checked by tests, probes and CartPole"
-ACTIONS = ("list", "show", "open", "check", "watch", "hint", "diff", "reset", "solution")
+ACTIONS = ("list", "show", "open", "check", "watch", "hint", "diff", "reset", "solution",
+           "stop-server")
 GIVE_UP_AFTER = 3  # failed checks before `solution --give-up` is allowed
 MARK = {True: "✓", False: "✗"}
 
@@ -37,12 +44,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--all", action="store_true", help="hint: show every hint")
     parser.add_argument("--give-up", action="store_true",
                         help=f"solution: show it without a pass (after {GIVE_UP_AFTER} failed checks)")
+    parser.add_argument("--no-server", action="store_true",
+                        help="check: neither ask nor start the check server (as "
+                             "$PALACE_WORKSHOP_SERVER_IDLE=0 does)")
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.action == "stop-server":
+        return _stop_server()
+    plan = None
+    if args.action == "check":
+        from palace.workshop.client import Plan
+
+        plan = Plan(no_server=args.no_server)  # connected to a running server, if one answers
+    try:
+        return _run(args, plan)
+    finally:
+        if plan is not None:
+            plan.close()
+
+
+def _run(args: argparse.Namespace, plan) -> int:
     from palace.workshop.model import find_exercise, load_exercises
 
-    if args.action in ("check", "watch"):
+    if args.action == "watch" or (args.action == "check" and plan.sock is None):
         from palace.workshop.runner import warm_up
 
         warm_up(light=True)  # the check's process loads torch while this one finds the exercise
@@ -56,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         print("Every exercise passes. Well done.")
         return 0
     if args.action == "check":
-        return _check(exercise, args.level)
+        return _check(exercise, args.level, plan)
     if args.action == "watch":
         return _watch(exercise, args.level)
     return {"show": _show, "open": _open, "hint": lambda e: _hint(e, args.all),
@@ -127,14 +152,21 @@ def print_event(event: dict) -> None:
         print(f"  ✗ {event['message']}", flush=True)
 
 
-def check_once(exercise, levels, keep_warm: bool = False) -> bool:
+def check_once(exercise, levels, keep_warm: bool = False, plan=None) -> bool:
+    """One check, printed as it runs: by the check server when `plan` has one that answers,
+    else in a child of this process (and then `plan` starts the server for the next check)."""
     from palace.workshop.files import ensure_file
     from palace.workshop.progress import record_check
-    from palace.workshop.runner import run_check
 
     path = ensure_file(exercise)
     print(f"checking {exercise.id}: {path}", flush=True)
-    report = run_check(exercise, path, levels, on_event=print_event, keep_warm=keep_warm)
+    report = plan.check(exercise.id, levels, print_event) if plan is not None else None
+    if report is None:
+        from palace.workshop.runner import run_check
+
+        report = run_check(exercise, path, levels, on_event=print_event, keep_warm=keep_warm)
+        if plan is not None:
+            plan.start()
     whole = levels is None or set(exercise.levels) <= set(levels)
     failures = report.failures()
     if report.passed:
@@ -184,9 +216,22 @@ def _show_curves(exercise, yours: dict) -> None:
     print(f"  curves: {png}")
 
 
-def _check(exercise, levels) -> int:
+def _check(exercise, levels, plan=None) -> int:
     _levels = _valid_levels(exercise, levels)
-    return 0 if check_once(exercise, _levels) else 1
+    return 0 if check_once(exercise, _levels, plan=plan) else 1
+
+
+def _stop_server() -> int:
+    from palace.workshop.client import Refused, server_dir, stop_server
+
+    try:
+        folder = server_dir()
+        pid = stop_server(folder)
+    except Refused as exc:
+        raise PalaceError(str(exc)) from None
+    print(f"stopped the Workshop check server (pid {pid})" if pid is not None
+          else "no Workshop check server is running")
+    return 0
 
 
 def _valid_levels(exercise, levels):

@@ -33,6 +33,7 @@ from typing import Any
 from palace.errors import PalaceError
 
 ENV_IDLE = "PALACE_WORKSHOP_SERVER_IDLE"
+ENV_FINGERPRINT = "PALACE_WORKSHOP_FINGERPRINT"  # set: the fingerprint itself (see fingerprint())
 DEFAULT_IDLE = 600  # seconds the server waits for the next check
 MAX_IDLE = 24 * 3600
 FOLDER, SOCKET, LOCK, LOG = "workshop", "server.sock", "server.lock", "server.log"
@@ -141,17 +142,28 @@ def remove_stale_socket(path: Path) -> bool:
 
 
 def fingerprint() -> str:
-    """What the check would run: the palace version, this Python, and the name, mtime and size
-    of every .py file of `palace` and `dqn` and every file of content/workshop."""
+    """What a check would run: the palace version, this Python, and the name, mtime and size of
+    every .py file of the code a check imports (all of `dqn`, `palace/workshop`, the modules at
+    the top of `palace`, and `palace/review/kinds`, which reading the content needs) and every
+    file of content/workshop. The rest of `palace` (screens, graders, demos, commands) is left
+    out: a check never runs it, and editing it need not replace a server.
+
+    `$PALACE_WORKSHOP_FINGERPRINT`, when set, is taken as the fingerprint instead: for a
+    checkout whose other files are being edited while a test of the server runs (the test of
+    freshness itself sends a fingerprint of its own)."""
     import palace
     from palace.workshop.model import workshop_root
 
+    fixed = os.environ.get(ENV_FINGERPRINT)
+    if fixed:
+        return hashlib.sha256(f"fixed\0{fixed}".encode()).hexdigest()
     digest = hashlib.sha256(f"{VERSION}\0{palace.__version__}\0{sys.executable}\n".encode())
+    top = Path(palace.__file__).parent
+    files = list(top.glob("*.py")) + list((top / "workshop").rglob("*.py"))
+    files += list((top / "review" / "kinds").rglob("*.py"))
     spec = importlib.util.find_spec("dqn")  # (without importing it)
-    packages = [Path(palace.__file__).parent]
     if spec is not None and spec.origin:
-        packages.append(Path(spec.origin).parent)
-    files = [p for package in packages for p in package.rglob("*.py")]
+        files += Path(spec.origin).parent.rglob("*.py")
     files += [p for p in workshop_root().rglob("*") if p.is_file()]
     for path in sorted(files):
         info = path.stat()
@@ -304,6 +316,7 @@ class Plan:
     def __init__(self, no_server: bool = False) -> None:
         self.folder: Path | None = None
         self.sock: socket.socket | None = None
+        self.replace = False  # the server there runs other code: start one all the same
         self.idle = idle_seconds()
         if no_server or self.idle == 0 or not hasattr(socket, "SO_PEERCRED"):
             return
@@ -323,12 +336,15 @@ class Plan:
         try:
             return served_check(self.sock, exercise_id, levels, on_event)
         except Stale:
+            self.replace = True
             return None  # it exits; `start` puts a new one in its place
         finally:
             self.close()
 
     def start(self) -> None:
-        if self.folder is not None:
+        """Start a server for the next check (none when one runs, unless it is on its way out
+        for running other code: the new one waits for its lock)."""
+        if self.folder is not None and (self.replace or not server_alive(self.folder)):
             try:
                 start_server(self.folder, self.idle)
             except (OSError, Refused) as exc:

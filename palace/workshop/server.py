@@ -46,7 +46,8 @@ from typing import Any
 from palace.workshop import client
 
 MAX_REQUEST = 4096  # bytes in a request line
-REQUEST_TIMEOUT = 10.0  # seconds a client may take to send its line
+REQUEST_TIMEOUT = 300.0  # seconds a client may take to send its line (it connects first thing,
+# then finds its exercise: seconds on a machine whose cores are taken)
 LOCK_WAIT = 15.0  # seconds to wait for the lock (a stale server on its way out still holds it)
 ID = re.compile(r"[a-z0-9][a-z0-9-]{0,63}\Z")
 KEYS = {"check": {"v", "op", "exercise", "levels", "fingerprint"}, "status": {"v", "op"},
@@ -99,7 +100,8 @@ class Server:
         self.exercises = {e.id: e for e in load_exercises()}
         self.fingerprint = client.fingerprint()
         self.check_lock = threading.Lock()
-        self.busy = 0
+        self.busy = 0  # checks under way (or waiting for the one under way)
+        self.open: set[int] = set()  # connections being answered: not idle then
         self.last = time.monotonic()  # the end of the last check (or the start)
         self.why: str | None = None  # set: the main loop ends
         self.killed = False  # a signal ended the check under way: its report is not sent
@@ -144,6 +146,14 @@ class Server:
         return {**request, "exercise": exercise, "levels": levels}
 
     def handle(self, conn: socket.socket) -> None:
+        key = id(conn)  # (alive until this returns)
+        self.open.add(key)  # (a set's add and discard are atomic: no lock needed)
+        try:
+            self._handle(conn)
+        finally:
+            self.open.discard(key)
+
+    def _handle(self, conn: socket.socket) -> None:
         with conn:
             try:
                 conn.settimeout(REQUEST_TIMEOUT)
@@ -272,7 +282,8 @@ class Server:
         while True:
             if self.why is not None and not self.busy:
                 break
-            if self.idle and not self.busy and time.monotonic() - self.last > self.idle:
+            if (self.idle and not self.busy and not self.open
+                    and time.monotonic() - self.last > self.idle):
                 self.why = f"idle for {self.idle:g} s"
                 break
             gone = self.gone()

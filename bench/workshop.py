@@ -14,8 +14,14 @@ With no --level, each exercise's levels 1 and 2 (those it declares) run as one c
 - warm: what the Workshop screen and `palace workshop watch` give, a spare child started and
   prepared beforehand (runner.warm_up, waited for until ready), the check's wall time from the
   job sent to the verdict;
-- cold: a one-shot `palace workshop check ID` command, its whole wall time (this Python's start,
-  the command's imports, a fresh child that imports torch); `--no-cold` leaves it out.
+- cold: a one-shot `palace workshop check ID --no-server` command, its whole wall time (this
+  Python's start, the command's imports, a fresh child that imports torch); `--no-cold` leaves
+  it out;
+- one-shot CLI, server warm: the same one-shot `palace workshop check ID`, its whole wall time,
+  answered by the Workshop's check server (palace/workshop/server.py), started once for the
+  run and waited for until its spare is ready before each check (and before each warm check,
+  so that its spare's preparation does not share the cores with a timed check); each check is
+  asserted to be the server's (its spare is used up). `--no-server` leaves it out.
 Each warm check also reports its CPU seconds in the child (its probe workers included): on a
 busy machine the wall time is mostly waiting for a core, and on a quiet 2-core machine the wall
 time is about the CPU time or less (the probes run on two cores); an estimate, not a quiet
@@ -45,12 +51,44 @@ import time
 TARGETS = {1: 5.0, 2: 5.0, 3: 60.0, 12: 5.0}  # seconds the issue asks for (12: levels 1+2 together)
 
 
-def timed_cold(exercise_id: str) -> tuple[float, bool]:
+LAST_CPU: list[float] = []  # CPU seconds of the last one-shot command (its reaped children too)
+
+
+def timed_cold(exercise_id: str, *extra: str) -> tuple[float, bool]:
     """Wall time of a one-shot `palace workshop check ID` (its own process), and whether it passed."""
-    started = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "palace", "workshop", "check", exercise_id],
+    import resource
+
+    def children() -> float:
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
+    cpu, started = children(), time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "palace", "workshop", "check", exercise_id, *extra],
                           capture_output=True, text=True, env=os.environ)
+    LAST_CPU[:] = [children() - cpu]
     return time.perf_counter() - started, done.returncode == 0
+
+
+def server_ready(folder, seconds: float = 900) -> dict:
+    """Wait until the check server answers with its spare ready; its status."""
+    from palace.workshop import client
+
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        status = client.status(folder)
+        if status is not None and status["ready"]:
+            return status
+        time.sleep(0.2)
+    raise SystemExit(f"the check server was not ready in {seconds:.0f} s")
+
+
+def timed_served(folder, exercise_id: str) -> tuple[float, bool]:
+    """A one-shot `palace workshop check ID` answered by the warm check server."""
+    before = server_ready(folder)
+    seconds, passed = timed_cold(exercise_id)
+    after = server_ready(folder)
+    if after["pid"] != before["pid"] or after["spare"] == before["spare"]:
+        raise SystemExit(f"{exercise_id}: the check server did not run the check")
+    return seconds, passed
 
 
 def warm_check(exercise, path, levels):
@@ -151,6 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--together", action="store_true",
                         help="(the default without --level) levels 1 and 2 in one check")
     parser.add_argument("--no-cold", action="store_true", help="time only the warm checks")
+    parser.add_argument("--no-server", action="store_true",
+                        help="leave out the one-shot CLI answered by the check server")
     parser.add_argument("--repeat", type=int, default=1, help="timed checks of each kind per exercise")
     parser.add_argument("--margins", action="store_true", help="the probes' margins (see above)")
     parser.add_argument("--steps", type=int, default=None, help="with --margins: probe steps")
@@ -168,12 +208,31 @@ def main(argv: list[str] | None = None) -> int:
     levels = sorted(set(args.level or [1, 2]))
     started = time.perf_counter()
 
-    from palace.commands.workshop import timing_line
-    from palace.workshop.files import ensure_file, write_file
     from palace.workshop.model import find_exercise, load_exercises
-    from palace.workshop.source import reference_code
 
     exercises = [find_exercise(i) for i in args.exercises] if args.exercises else load_exercises()
+    folder = None
+    if together and not args.no_server:
+        from palace.workshop import client
+
+        os.environ[client.ENV_IDLE] = "1800"
+        # This times the server; whether it notices edited code is tests/test_workshop_server.py's
+        # to check (a checkout edited by others while the bench runs would replace it mid-run).
+        os.environ[client.ENV_FINGERPRINT] = f"bench {os.environ['PALACE_HOME']}"
+        folder = client.server_dir()
+        client.start_server(folder, 1800)
+    try:
+        return _timed(args, exercises, together, levels, started, folder)
+    finally:
+        if folder is not None:
+            client.stop_server(folder)
+
+
+def _timed(args, exercises, together, levels, started, folder) -> int:
+    from palace.commands.workshop import timing_line
+    from palace.workshop.files import ensure_file, write_file
+    from palace.workshop.source import reference_code
+
     print(f"machine: {os.cpu_count()} CPU(s), load average {os.getloadavg()[0]:.1f} at the start", flush=True)
     bad = 0
     times: dict[str, list[float]] = {}
@@ -189,6 +248,8 @@ def main(argv: list[str] | None = None) -> int:
             start_report = warm_check(exercise, path, run_levels)
             write_file(path, reference_code(exercise))
             for _ in range(max(1, args.repeat)):
+                if folder is not None:
+                    server_ready(folder)
                 ref_report = warm_check(exercise, path, run_levels)
                 times.setdefault(f"level {shown} warm", []).append(ref_report.seconds)
                 targets[f"level {shown} warm"] = TARGETS[level]
@@ -204,12 +265,25 @@ def main(argv: list[str] | None = None) -> int:
                       f"· {first[:90]}", flush=True)
                 print(f"{'':<22} the reference's {timing_line(ref_report)}", flush=True)
                 if together and not args.no_cold:
-                    seconds, passed = timed_cold(exercise.id)
+                    seconds, passed = timed_cold(exercise.id, "--no-server")
                     times.setdefault("level 1+2 cold CLI", []).append(seconds)
                     targets["level 1+2 cold CLI"] = TARGETS[12]
                     bad += not passed
-                    print(f"{'':<22} `palace workshop check {exercise.id}` (one-shot, cold): "
-                          f"{'pass' if passed else 'FAIL'} {seconds:.1f} s", flush=True)
+                    print(f"{'':<22} `palace workshop check {exercise.id} --no-server` (one-shot, "
+                          f"cold): {'pass' if passed else 'FAIL'} {seconds:.1f} s", flush=True)
+                if folder is not None:
+                    seconds, passed = timed_served(folder, exercise.id)
+                    times.setdefault("level 1+2 one-shot CLI, server warm", []).append(seconds)
+                    targets["level 1+2 one-shot CLI, server warm"] = TARGETS[12]
+                    bad += not passed
+                    # The command's own CPU (the server's child does the check): what a quiet
+                    # machine adds to the warm check's time, roughly (an estimate).
+                    times.setdefault("one-shot CLI, server warm: the command's own CPU seconds",
+                                     []).append(LAST_CPU[0])
+                    targets["one-shot CLI, server warm: the command's own CPU seconds"] = TARGETS[12]
+                    print(f"{'':<22} `palace workshop check {exercise.id}` (one-shot, server "
+                          f"warm): {'pass' if passed else 'FAIL'} {seconds:.1f} s ({LAST_CPU[0]:.2f} s "
+                          "of CPU in the command itself)", flush=True)
             write_file(path, "")  # the next level starts from the starting file again
             os.unlink(path)
     for name, seconds in times.items():

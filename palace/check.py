@@ -315,6 +315,11 @@ class _Checker:
                                       not 0 <= tolerance < 0.5):
             self.add(shown, at("tolerance"), f"{where}: tolerance is a relative tolerance "
                      f"0 <= t < 0.5 for a {kinds.joined(taking('takes_tolerance'), 'or')} number")
+        rank = prompt.get("rank")
+        if rank is not None and (not kind.takes_rank or isinstance(rank, bool) or
+                                 not isinstance(rank, int) or not 1 <= rank <= 8):
+            self.add(shown, at("rank"), f"{where}: rank is the number of dims (1-8) of the "
+                     f"tensors a {kinds.joined(taking('takes_rank'), 'or')} prompt's dims count")
         def listed(value: Any) -> list[Any]:  # a wrong type is the loader's to report
             return value if isinstance(value, list) else []
 

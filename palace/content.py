@@ -80,6 +80,7 @@ class Prompt:
     traps: tuple[str, ...] = ()  # answers this prompt exists to catch: graded wrong by name
     accept: tuple[str, ...] = ()  # cloze: other writings of the fragment that are also right
     tolerance: float = 0.0  # relative, for a measured or rounded number only (exact if 0)
+    rank: int = 0  # cloze: the rank of the tensors its dims count (dim=-1 is rank - 1); 0: unsaid
     line: int = 0
     # A registered kind's own fields that are not attributes above: ((name, value), ...).
     extra: tuple[tuple[str, Any], ...] = ()
@@ -410,7 +411,7 @@ CARD_FIELDS = {"id": (str, True), "object": (str, True), "concept": (str, True),
 CARD_ACTIONS = ("watch",)
 PROMPT_COMMON = {"id": (str, True), "kind": (str, True), "question": (str, True),
                  "explain": (str, False), "traps": (list, False), "tolerance": (float, False),
-                 "accept": (list, False)}
+                 "accept": (list, False), "rank": (int, False)}
 # The fields each kind needs (all required) are its `fields` in palace/review/kinds/.
 # Fields filled from dqn.config when shown (ids, references and code fragments are not); a
 # prompt's kind adds its own `text_fields` (recall's answers, choice's options, order's items).

@@ -78,15 +78,25 @@ def _stem(word: str) -> str:
     return word
 
 
+# A few words people use for the same idea here, by stem: each is read as the last.
+_SAME_STEM = {"visualis": "plot", "visualiz": "plot", "display": "plot", "averag": "mean"}
+_SAME_PHRASE = ((re.compile(r"\b(?:run|runs|running|ran|go|goes|going|went)\s+after\b"),
+                 "chasing"),
+                (re.compile(r"\b(?:de|un)correlat\w*"), "break correlation"))
+
+
 def key_words(text: object) -> str:
     """normalise_text without filler words, symbols and word endings: 'the targets' ==
-    'target', 'chase its own tail' == 'chasing its tail', 'ε-greedy' == 'epsilon greedy';
+    'target', 'chase its own tail' == 'chasing its tail', 'ε-greedy' == 'epsilon greedy',
+    'running after' == 'chasing', 'visualising' == 'plotting', 'average' == 'mean';
     what recall answers are compared by after the exact normalised text."""
     text = normalise_text(text)
     for letter, name in _GREEK.items():
         text = text.replace(letter, f" {name} ")
+    for pattern, replacement in _SAME_PHRASE:
+        text = pattern.sub(replacement, text)
     words = [w for w in re.findall(r"\w+", text) if w not in _FILLER]
-    return " ".join(_stem(w) for w in words)
+    return " ".join(_SAME_STEM.get(stem, stem) for stem in map(_stem, words))
 
 
 def spelling_slip(given: str, expected: str) -> bool:

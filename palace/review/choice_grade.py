@@ -24,6 +24,19 @@ def option_letter(index: int) -> str:
     return chr(ord("a") + index)
 
 
+# "can't", "cannot" and "can not" are one spelling, so "it can't" starts "It cannot: …".
+_CONTRACTION = re.compile(r"\b(can)(?:'t|not)\b|\b(won)'t\b|\b(\w+)n't\b", re.IGNORECASE)
+
+
+def _expanded(text: str) -> str:
+    def one(m: re.Match) -> str:
+        if m.group(1):
+            return f"{m.group(1)} not"
+        return "will not" if m.group(2) else f"{m.group(3)} not"
+
+    return _CONTRACTION.sub(one, text.replace("’", "'"))
+
+
 _LETTER = re.compile(r"^\(?([a-z])\s*[).:]?$")
 _LETTER_PREFIX = re.compile(r"^\(?([a-z])\s*[).:]\s+")
 
@@ -53,8 +66,8 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
         return Grade("wrong", shown, f"you chose {option_letter(order.index(index))}) "
                      f"{options[index]}")
 
-    texts = [normalise_text(option) for option in options]
-    typed_text = normalise_text(typed)
+    texts = [normalise_text(_expanded(option)) for option in options]
+    typed_text = normalise_text(_expanded(typed))
     if typed_text in texts:  # an option's whole text (also a one-letter option)
         return chosen(texts.index(typed_text))
     compact = [text.replace(" ", "") for text in texts]  # 'requires_grad=False' spaced or not

@@ -35,7 +35,8 @@ _STEMMER = snowballstemmer.stemmer("english")
 _STOP = frozenset("""a an the of to in on at by for from with and or as is are was were be been
 being it its it's this that these those there here they them their we you i he she his her do
 does did doing so then than which who whom what when where how just also very each into onto
-upon about would will can could should may might must has have had any some s t""".split())
+upon about would will can could should may might must has have had any some s t get gets got
+getting gotten become becomes became becoming""".split())
 _NEGATIONS = frozenset({"not", "no", "never", "without", "nor", "neither"})
 # 'does nothing', 'computes nothing': the thing said is that nothing happens, so these assert
 # 'not' and a word of their own, and rule out none of the words after them.
@@ -66,18 +67,34 @@ _SYNONYMS = {stem: group[0] for group in (
     ("mean", "averag"),
     ("root", "sqrt"),
     ("final", "last"),
+    ("all", "everyth"),
+    ("plot", "visualis", "visual", "display"),
 ) for stem in group}
 # Phrases of the same lexicon that are not one word each ('moving average' is no motion).
 _PHRASES = ((re.compile(r"\bmoving\s+average"), "running average"),
+            (re.compile(r"\btoo\s+many\b"), " huge "),
+            (re.compile(r"\bwhich\s+way\b"), " direction "),
+            (re.compile(r"\b(?:de|un)correlat\w*"), " break correlation "),
+            (re.compile(r"\b(?:run|running|ran|go|going|went)\s+(?:round\s+)?after\b"),
+             " chase "),
+            # words that say a thing is taken away: 'cut off the future term' is 'no future term'
+            # (not 'drop' or 'ignore': options say 'Drop it: …' as the action itself)
+            (re.compile(r"\b(?:cut|cuts|cutting)\s+off\b|\bzero(?:e?s|ed|ing)?\s+out\b|"
+                        r"\b(?:avoid|prevent)\w*|\blest\b"), " no "),
             (re.compile(r"\bo\s*\(\s*n\s*\)"), " linear time "),
             (re.compile(r"\b(?:g|gradients?)\s*(?:²|\^\s*2|\*\*\s*2)"), " squared gradient "))
 _GREEK = {"ε": " epsilon ", "γ": " gamma ", "θ": " theta ", "δ": " delta ", "α": " alpha "}
-_CONTRACTIONS = ((re.compile(r"\bcan't\b"), "can not"), (re.compile(r"\bwon't\b"), "will not"),
-                 (re.compile(r"n't\b"), " not"))
+_CONTRACTIONS = ((re.compile(r"\bcan't\b|\bcannot\b"), "can not"),
+                 (re.compile(r"\bwon't\b"), "will not"), (re.compile(r"n't\b"), " not"))
 _TOKEN = re.compile(r"(?P<times>\d+(?:\.\d+)?\s*(?:x|×|times)\b)|"
                     r"(?P<number>\d[\d,]*(?:\.\d+)?(?:\s*[km]\b)?)|"
                     r"(?P<word>[^\W\d]+)|(?P<break>[,;:.()!?])")
-_SCALE_WORDS = {"million": 1e6, "thousand": 1e3, "billion": 1e9}
+_SCALE_WORDS = {"million": 1e6, "thousand": 1e3, "billion": 1e9, "zero": 0, "zeros": 0,
+                "zeroes": 0, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7,
+                "eight": 8, "nine": 9, "ten": 10}  # 'one' is as often a pronoun
+_PURPOSE = re.compile(r"^\W*(?:so\b|to\b|in\s+order\b|lest\b|otherwise\b|or\s+else\b)",
+                      re.IGNORECASE)
+_COUNTERFACTUAL = re.compile(r"\b(?:would|could)\b")
 _BARE_CONTRAST = re.compile(r"^\W*\w+\W+(?:vs\.?|versus|or|and)\W+\w+\W*$", re.IGNORECASE)
 
 
@@ -150,6 +167,25 @@ def words(text: str) -> Words:
     return Words(frozenset(positive), frozenset(negated - positive))
 
 
+_CLAUSE = re.compile(r"[;.]|,\s*(?:but|while|whereas|and)\b|\b(?:whereas|while)\b")
+
+
+def _asserted_of_others(typed: str, option: str) -> frozenset[str]:
+    """The words the option asserts only in clauses without the answer's subject (the words
+    before the answer's first negation), where a clause with that subject negates too."""
+    head = re.split(r"\b(?:not|no|never|cannot|can't|can not|\w+n't)\b", clean(typed).casefold(),
+                    maxsplit=1)
+    subject = words(head[0]).positive - {"not"} if len(head) == 2 else frozenset()
+    if not subject:
+        return frozenset()
+    clauses = [words(part) for part in _CLAUSE.split(option) if part and part.strip()]
+    own = [c for c in clauses if subject & c.all]
+    if not own or not any("not" in c.positive for c in own):
+        return frozenset()
+    theirs = frozenset().union(*(c.positive for c in clauses if not subject & c.all))
+    return theirs - frozenset().union(*(c.positive for c in own))
+
+
 def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
     """The index of the one option the answer's own words clearly name, else None."""
     answer = words(typed)
@@ -165,14 +201,33 @@ def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
         df = sum(token in option.all for option in own)
         return 0.0 if df == 0 else (n - df) / (n - 1)
 
+    purpose = bool(_PURPOSE.match(clean(typed)))
     scores, covered, unique = [], [], []
-    for option in own:
+    for text, option in zip(options, own, strict=True):
         # a word the answer rules out that the option rules out too is agreement ('no motion
         # information' and 'not which way or how fast it moves'); one the option asserts and
         # the answer rules out (or the other way round) counts against it
         hits = [t for t in evidence if t in option.all] + [
             t for t in answer.negated if t in option.negated]
         against = (answer.negated & option.positive) | (answer.positive & option.negated)
+        if answer.negated & option.negated:
+            # the same negation, its scope read wider in one of them ('one frame does not show
+            # where the ball is going' and 'shows where the ball is, not where it is going')
+            against -= answer.negated & option.positive
+        if against & answer.negated:
+            # 'a table can't generalise between similar screens' and 'a table cannot scale …;
+            # a network generalises between similar states': what the answer denies of its
+            # subject, the option asserts only of another one: the same idea, not a conflict
+            other = _asserted_of_others(typed, text) & answer.negated & option.positive
+            hits += sorted(other)
+            if other:  # and the rest of what it denies is the scope of that one negation
+                against -= answer.negated
+        if purpose and _COUNTERFACTUAL.search(text.casefold()):
+            # 'so that a lucky early game is not kept' is the reason 'a lucky episode would be
+            # kept' gives: what the answer's purpose rules out is what the option says would be
+            agreed = answer.negated & option.positive
+            hits += sorted(agreed)
+            against -= agreed
         scores.append(sum(weight(t) for t in hits) - sum(max(weight(t), 0.5) for t in against))
         covered.append(min(len(hits) / max(len(evidence), 1), 1.0))
         unique.append(sum(1 for t in hits if weight(t) == 1.0 and t not in against))

@@ -8,8 +8,9 @@ from collections.abc import Sequence
 from functools import cache
 
 from palace.review.answers import char_diff, clean, spelling_slip
+from palace.review.code_context import reads_differently, real_names
 from palace.review.code_match import canonical, same_code
-from palace.review.verdicts import TRAP_NOTE, Grade
+from palace.review.verdicts import TRAP_NOTE, AskAgain, Grade
 
 
 def _code(text: str) -> str:
@@ -58,13 +59,43 @@ def code_around(source: str, fragment: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(found))
 
 
+def _field_name(fragment: str) -> str | None:
+    """The name of a class-body field the fragment declares (`done: bool`), else None."""
+    try:
+        body = ast.parse(fragment.strip()).body
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return None
+    if len(body) == 1 and isinstance(body[0], ast.AnnAssign) and body[0].value is None and \
+            isinstance(body[0].target, ast.Name):
+        return body[0].target.id
+    return None
+
+
+def _another_real_name(text: str, fragment: str) -> bool:
+    """The typed code names a real object of torch, numpy or math that the fragment does not
+    (`nn.Linear` for `nn.LazyLinear`), and lacks one the fragment names: another idea."""
+    try:
+        typed, expected = ast.parse(text.strip().lstrip(".")), ast.parse(fragment.strip().lstrip("."))
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return False
+    mine, theirs = real_names(typed), real_names(expected)
+    return bool(mine - theirs) and bool(theirs - mine)
+
+
 def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
-                accept: Sequence[str] = (), around: Sequence[str] = ()) -> Grade:
+                accept: Sequence[str] = (), around: Sequence[str] = (),
+                aliases: Sequence[tuple[str, str]] = (), rank: int | None = None,
+                source: str = "") -> Grade:
     """The hidden fragment of the live source (or one of the prompt's `accept` writings),
     compared as code where both parse (palace/review/code_match.py: keyword or positional
-    arguments, commuted operands, torch.float for torch.float32 and the like are the same
-    code), else as text; whitespace and quote style never count, case does (a near miss in
-    case or spelling is close, a different symbol or number wrong)."""
+    arguments, commuted operands, torch.float for torch.float32, a module prefix left out,
+    the source's local aliases, a negative dim of a prompt's `rank`, and the like are the
+    same code), else as text; whitespace and quote style never count, case does (a near miss
+    in case or spelling is close, a different symbol, number or real name wrong). A class
+    field (`done: bool`) is named by its name alone; its type, if typed, must be right.
+
+    Raises AskAgain when the answer is the fragment on its own but reads differently in its
+    place (`1.0 - done.float()` after `next_q *`): the brackets are asked for."""
     text = clean(given)
     if canonical(text) is None and (m := _PROSE_BEFORE_CODE.match(text)):
         text = text[m.end():]  # 'with replace=False': the code, said in a sentence
@@ -74,14 +105,22 @@ def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
         return Grade("wrong", fragment, "no answer")
 
     def same(other: str) -> bool:
-        return typed == _code(other) or bool(same_code(text, other))
+        return typed == _code(other) or bool(same_code(text, other, rank=rank, aliases=aliases))
 
     if same(fragment) or any(same(other) for other in accept):
+        if reads_differently(source, fragment, text):
+            raise AskAgain("right on its own, but in the line it reads differently: type it "
+                           "as it stands there (with its brackets)")
         return Grade("right", fragment, credit=1.0)
-    if canonical(text) is not None and any(same_code(text, piece) for piece in around):
+    if canonical(text) is not None and any(same_code(text, piece, rank=rank, aliases=aliases)
+                                           for piece in around):
         return Grade("right", fragment, "the blank, with the code around it", 1.0)
     if any(same(trap) for trap in traps):
         return Grade("wrong", fragment, TRAP_NOTE)
+    if (field := _field_name(fragment)) is not None and typed == field:
+        return Grade("right", fragment, "the field, by its name", 1.0)
+    if _another_real_name(text, fragment):
+        return Grade("wrong", fragment, "that names another real function or class")
     if typed.casefold() == expected.casefold():
         return Grade("close", fragment, "check the case", 0.5, char_diff(typed, expected))
     if spelling_slip(typed, expected):

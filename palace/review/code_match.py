@@ -28,8 +28,11 @@ from __future__ import annotations
 
 import ast
 import re
+from collections.abc import Sequence
 from typing import Any
 
+from palace.review.code_context import dotted as _dotted
+from palace.review.code_context import qualify, unalias
 from palace.review.code_rewrites import rewrite
 from palace.review.code_signatures import (
     _PARAM,
@@ -48,23 +51,14 @@ _SHAPE_VARARGS = frozenset({"size", "shape", "dims"})
 # ------------------------------------------------------------------ canonical trees
 
 
-def _dotted(node: ast.AST) -> tuple[str, ...] | None:
-    parts = []
-    while isinstance(node, ast.Attribute):
-        parts.append(node.attr)
-        node = node.value
-    if isinstance(node, ast.Name):
-        return (node.id, *reversed(parts))
-    return None
-
-
 def _key(canon: Any) -> str:
     return repr(canon)
 
 
 class _Canon:
-    def __init__(self) -> None:
+    def __init__(self, rank: int | None = None) -> None:
         self.annotation = 0
+        self.rank = rank  # the prompt's: a negative dim -k is the dim rank - k
 
     def __call__(self, node: Any) -> Any:
         if isinstance(node, list):
@@ -242,8 +236,16 @@ class _Canon:
             bound = self._bind(signature, torchy, node)
             if bound is not None:
                 return ("call", func, number, bound)
-        keywords = tuple(sorted(((k.arg, self(k.value)) for k in node.keywords), key=_key))
+        keywords = tuple(sorted(((k.arg, self._dim(k.arg, self(k.value)))
+                                 for k in node.keywords), key=_key))
         return ("call", func, args, keywords)
+
+    def _dim(self, name: str | None, value: Any) -> Any:
+        """A negative dim counted from the front: dim=-1 of a [B, 3] tensor is dim=1."""
+        if name == "dim" and self.rank and isinstance(value, tuple) and value[:1] == ("num",) \
+                and isinstance(value[1], int) and -self.rank <= value[1] < 0:
+            return ("num", value[1] + self.rank)
+        return value
 
     def _bind(self, signature: Signature, torchy: bool, node: ast.Call) -> tuple | None:
         """The call's arguments by parameter name, explicit defaults left out; None when
@@ -271,6 +273,8 @@ class _Canon:
         keywords: dict[str, Any] = {}
         for keyword in node.keywords:
             name = keyword.arg
+            if name == "axis" and torchy and "axis" not in kinds and "dim" in kinds:
+                name = "dim"  # torch takes numpy's axis= for dim= (x.mean(axis=2))
             if name == varargs and varargs in _SHAPE_VARARGS and torchy and not extra:
                 extra = [keyword.value]  # zeros(size=(n, m)) is zeros(n, m)
                 continue
@@ -298,7 +302,7 @@ class _Canon:
                 continue
             if name not in bound:
                 continue
-            value = self(bound[name])
+            value = self._dim(name, self(bound[name]))
             if defaults.get(name) is not None and value == self(defaults[name]):
                 continue  # the default said out loud is the same call
             out.append((name, value))
@@ -333,23 +337,33 @@ def _parse(text: str) -> ast.Module | None:
     return None
 
 
-def canonical(text: str) -> Any:
+def canonical(text: str, rank: int | None = None) -> Any:
     """The canonical tree of a line of code, or None when it does not parse."""
     tree = _parse(text)
     if tree is None:
         return None
     try:
-        return _Canon()(rewrite(tree).body)
+        return _Canon(rank)(rewrite(tree).body)
     except RecursionError:
         return None
 
 
-def same_code(given: str, expected: str) -> bool | None:
+def same_code(given: str, expected: str, *, rank: int | None = None,
+              aliases: Sequence[tuple[str, str]] = ()) -> bool | None:
     """Whether two pieces of code are the same by their canonical trees; None when one of
     them does not parse (the caller compares the text). A bare expression where `return
-    expression` was expected is the same: the learner left out the keyword, not the idea."""
-    left, right = canonical(given), canonical(expected)
-    if left is None or right is None:
+    expression` was expected is the same: the learner left out the keyword, not the idea.
+    Each side is read with the other's module prefixes and the source's local `aliases`
+    (code_context.py); `rank` is the rank of the tensors the code's dims count."""
+    trees = _parse(given), _parse(expected)
+    if trees[0] is None or trees[1] is None:
+        return None
+    try:
+        left_tree, right_tree = rewrite(trees[0]), rewrite(trees[1])
+        left_tree = unalias(qualify(left_tree, right_tree), aliases)
+        right_tree = unalias(qualify(right_tree, left_tree), aliases)
+        left, right = _Canon(rank)(left_tree.body), _Canon(rank)(right_tree.body)
+    except RecursionError:
         return None
     if left == right:
         return True

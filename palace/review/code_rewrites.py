@@ -11,6 +11,7 @@ each has a trap beside it that stays different (tests/answer_corpus/forms.toml):
   different dim, `argmax`, `.indices` or `[1]` stay themselves;
 - `(~x).float()` is `1 - x.float()`: in this project's clozes `~` only ever negates a bool
   mask (`done`), where the two are the same numbers; `x.float()` without the `1 -` stays wrong;
+  `torch.logical_not(x)` and `x.logical_not()` are `~x` (the same on a bool tensor);
 - `p.requires_grad = v` is `p.requires_grad_(v)`;
 - `float(x)` as an operand of a comparison is `x` (a number compares the same as a float;
   `int(x)` truncates, so it stays itself);
@@ -65,7 +66,7 @@ def _reduce_dim(node: ast.Call) -> ast.expr | None:
         k.arg == "keepdim" and isinstance(k.value, ast.Constant) and k.value.value is False)]
     if len(node.args) == 1 and not keywords:
         return node.args[0]
-    if not node.args and len(keywords) == 1 and keywords[0].arg == "dim":
+    if not node.args and len(keywords) == 1 and keywords[0].arg in ("dim", "axis"):
         return keywords[0].value
     return None
 
@@ -81,6 +82,10 @@ class _Rewrite(ast.NodeTransformer):
         if not isinstance(func, ast.Attribute):
             return node
         receiver, name = func.value, func.attr
+        if name == "logical_not" and not node.keywords and (
+                len(node.args) == 1 and _dtype(receiver) == ("module", "torch") or
+                not node.args and _dtype(receiver) is None):
+            return ast.UnaryOp(ast.Invert(), node.args[0] if node.args else receiver)
         if name in ("to", "type"):
             dtypes = [*node.args, *(k.value for k in node.keywords if k.arg == "dtype")]
             if len(dtypes) == 1 and len(node.args) + len(node.keywords) == 1 and \
@@ -98,6 +103,11 @@ class _Rewrite(ast.NodeTransformer):
         if _method(node, "max", "min") and (dim := _reduce_dim(node)) is not None:  # type: ignore[arg-type]
             name = "amax" if node.func.attr == "max" else "amin"  # type: ignore[attr-defined]
             return _call(node.func.value, name, [], [ast.keyword("dim", dim)])  # type: ignore
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and \
+                node.func.id in ("max", "min") and (dim := _reduce_dim(node)) is not None:
+            # '.max(dim=1).values' typed after the dot in view: a method without its receiver
+            name = "amax" if node.func.id == "max" else "amin"
+            return ast.Call(ast.Name(name, ast.Load()), [], [ast.keyword("dim", dim)])
         return None
 
     def visit_Attribute(self, node: ast.Attribute) -> ast.AST:

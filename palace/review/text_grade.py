@@ -24,7 +24,13 @@ from palace.review.answers import (
     spelling_slip,
 )
 from palace.review.numbers import Number, numbers_in, read_number
-from palace.review.verdicts import TRAP_NOTE, Grade
+from palace.review.text_forms import (
+    answer_before_reason,
+    rounded_hedge,
+    same_compound,
+    without_spread,
+)
+from palace.review.verdicts import TRAP_NOTE, AskAgain, Grade
 
 _ARTICLE = re.compile(r"^(?:the|a|an)\s+")
 
@@ -88,7 +94,7 @@ def _names(given_key: str, answer_key: str, trap_keys: Sequence[str], given: str
     extra = len(words) - len(wanted)
     if len(answer_key) < 3 or not 1 <= extra <= 3:
         return False
-    own = normalise_text(answer).split()
+    own = [word for word in normalise_text(answer).split() if word not in ("the", "a", "an")]
     if len(wanted) == 1 and len(own) == 1 and not {own[0], own[0] + "s", own[0] + "es",
                                                    re.sub(r"e?s$", "", own[0])} & set(
             normalise_text(given).split()):
@@ -213,9 +219,16 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
         if _names(given_key, key_words(answer), trap_keys, given, accepted_keys, answer) and \
                 read_number(clean(answer)) is None:
             return Grade("right", shown, credit=1.0)
+    for answer in accepted:  # 'one transfer to the GPU' for 'GPU transfer' (text_forms.py)
+        if read_number(clean(answer)) is not None:
+            continue
+        for typed_form, answer_form in same_compound(given, answer):
+            if typed_form and (typed_form == answer_form or _names(
+                    typed_form, answer_form, trap_keys, given, accepted_keys, answer)):
+                return Grade("right", shown, credit=1.0)
     # '0.00025 (2.5e-4)', "s′ (the next state)": the answer with a restatement after it;
     # '210*160 = 33600': a worked answer. Each is graded by its own answer part.
-    for part in _alternate_parts(clean(given)):
+    for part in _alternate_parts(clean(given), traps):
         if _text_grade(part, accepted, shown, traps=traps, tolerance=tolerance,
                        bare_percent=bare_percent).right:
             return Grade("right", shown, credit=1.0)
@@ -225,6 +238,8 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
             bare_percent=bare_percent).right:
         return Grade("right", shown, credit=1.0)  # what it lacks is not the answer itself
     if any_number:
+        if rounded_hedge(given, accepted):
+            raise AskAgain("that is the figure rounded: give the figure itself")
         return Grade("wrong", shown, "a different number")
     trap_texts = {normalise_text(trap) for trap in traps}
     for answer in accepted:
@@ -244,8 +259,11 @@ def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
     return Grade("wrong", shown)
 
 
-def _alternate_parts(given: str) -> list[str]:
+def _alternate_parts(given: str, traps: Sequence[str] = ()) -> list[str]:
     parts = []
+    for part in (without_spread(given), answer_before_reason(given, traps)):
+        if part:
+            parts.append(part)  # '18.9 ± 1.3'; 'a mean, as nn.MSELoss does by default'
     # 'y = r (no bootstrap)' restates; '0.99 (or 0.995)' hedges between two answers
     if (m := _PAREN_TAIL.match(given)) and not re.match(r"\s*(?:(?:or|nor)\b|no\s*[,;:])",
                                                          m.group(2), re.IGNORECASE):

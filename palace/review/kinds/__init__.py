@@ -38,10 +38,11 @@ class PromptKind:
     fields: ClassVar[Mapping[str, type]] = {}
     # Those of `fields` that are text a learner reads: placeholders ({seed.gamma}) are filled.
     text_fields: ClassVar[frozenset[str]] = frozenset()
-    # The optional grading fields it takes (docs/CONTENT.md): traps, tolerance, accept.
+    # The optional grading fields it takes (docs/CONTENT.md): traps, tolerance, accept, rank.
     takes_traps: ClassVar[bool] = False
     takes_tolerance: ClassVar[bool] = False
     takes_accept: ClassVar[bool] = False
+    takes_rank: ClassVar[bool] = False  # `rank`: the tensors' rank its code's dims count
     # The lines under the question are code (highlighted; folded to `focus_line` once graded).
     shows_code: ClassVar[bool] = False
 

@@ -24,6 +24,7 @@ class Cloze(PromptKind):
     fields = {"code": str, "fragment": str}  # one of the card's code refs; text of its source
     takes_traps = True
     takes_accept = True
+    takes_rank = True
     shows_code = True
 
     def check(self, checker: Any, where: str, card: dict[str, Any], prompt: dict[str, Any],
@@ -59,14 +60,18 @@ class Cloze(PromptKind):
         from palace.live_code import live_source
         from palace.review import graders
         from palace.review.cloze_grade import code_around
+        from palace.review.code_context import source_aliases
 
+        fragment = prompt.fragment or ""
         try:
-            around = code_around(live_source(prompt.code), prompt.fragment or "")
+            source = live_source(prompt.code)
+            around, aliases = code_around(source, fragment), source_aliases(source, fragment)
         except Exception:  # noqa: BLE001 - a source that cannot be read: the fragment alone
-            around = ()
-        return graders.grade_cloze(prompt.fragment or "", given, traps=tuple(getattr(prompt, "traps", ()) or ()),
+            source, around, aliases = "", (), ()
+        return graders.grade_cloze(fragment, given, traps=tuple(getattr(prompt, "traps", ()) or ()),
                                    accept=tuple(getattr(prompt, "accept", ()) or ()),
-                                   around=around)
+                                   around=around, aliases=aliases, source=source,
+                                   rank=getattr(prompt, "rank", None) or None)
 
     def anki_answer(self, prompt: Any, view: Any) -> str:
         return prompt.fragment

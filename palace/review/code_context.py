@@ -1,0 +1,209 @@
+"""What the code around a cloze's blank says about the learner's line (code_match.py uses it).
+
+A cloze hides a piece of the live source; the learner types it without seeing the imports or
+the lines above it. Three things follow from that, and each is decided here, from the source
+and the two pieces of code only (nothing typed is imported, evaluated or called):
+
+- **a module prefix left out** is the same name: `cudnn.deterministic` for
+  `torch.backends.cudnn.deterministic`, `ceil(log(x))` for `math.ceil(math.log(x))`, as after
+  `from torch.backends import cudnn` or `from math import ceil, log`. Only where the other
+  side spells the whole path and the part left out is a module of code_signatures.py's fixed
+  table; `Linear` is still not `LazyLinear`, `cudnn.benchmark` not `cudnn.deterministic`,
+  and a bare name assigned (`deterministic = True`) is a local variable, no module's flag;
+- **a local alias** of the source is its value: after `pos = self.pos` (and nothing assigns
+  either, or calls a method of `self`, before the blank) `self.pos + 1` is `pos + 1`;
+- **another real name** is another idea, not a spelling slip: `nn.Linear(512)` names a real
+  class that is not `nn.LazyLinear` (graded wrong, never close).
+
+And one thing the surrounding code decides against the learner: an expression that is the
+fragment on its own but reads differently in its place (`1.0 - done.float()` for
+`(1.0 - done.float())` after `next_q *`) is asked again, to add its brackets
+(`reads_differently`).
+"""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import re
+from collections.abc import Iterable, Mapping
+from functools import cache
+
+from palace.review.code_signatures import _ROOTS, _identity, _resolve
+
+
+def dotted(node: ast.AST) -> tuple[str, ...] | None:
+    """('torch', 'nn', 'Linear') for torch.nn.Linear; None for what is not a dotted name."""
+    parts: list[str] = []
+    while isinstance(node, ast.Attribute):
+        parts.append(node.attr)
+        node = node.value
+    if isinstance(node, ast.Name):
+        return (node.id, *reversed(parts))
+    return None
+
+
+def _build(path: tuple[str, ...], ctx: ast.expr_context) -> ast.expr:
+    node: ast.expr = ast.Name(path[0], ast.Load())
+    for part in path[1:]:
+        node = ast.Attribute(node, part, ast.Load())
+    node.ctx = ctx  # type: ignore[attr-defined]
+    return node
+
+
+def module_paths(tree: ast.AST) -> frozenset[tuple[str, ...]]:
+    """Every dotted path of the tree rooted at one of the fixed modules (and its prefixes)."""
+    found: set[tuple[str, ...]] = set()
+    for node in ast.walk(tree):
+        path = dotted(node) if isinstance(node, ast.Attribute | ast.Name) else None
+        if path and path[0] in _ROOTS:
+            found.update(path[:n] for n in range(2, len(path) + 1))
+    return frozenset(found)
+
+
+def _module_prefix(prefix: tuple[str, ...]) -> bool:
+    return bool(prefix) and prefix[0] in _ROOTS and inspect.ismodule(_resolve(prefix))
+
+
+class _Qualify(ast.NodeTransformer):
+    """Each dotted path not rooted at a fixed module that the other side spells with a
+    module in front (`cudnn.deterministic`, `ceil`) gets that module put back."""
+
+    def __init__(self, paths: frozenset[tuple[str, ...]]) -> None:
+        self.paths = paths
+
+    def _full(self, path: tuple[str, ...]) -> tuple[str, ...] | None:
+        if path[0] in _ROOTS:
+            return None
+        fits = {full for full in self.paths
+                if len(full) > len(path) and full[-len(path):] == path and
+                _module_prefix(full[:-len(path)])}
+        return fits.pop() if len(fits) == 1 else None
+
+    def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
+        path = dotted(node)
+        if path is not None and (full := self._full(path)) is not None:
+            return _build(full, node.ctx)
+        return self.generic_visit(node)
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        # a bare name assigned is a local (`deterministic = True` sets no flag)
+        if isinstance(node.ctx, ast.Load) and (full := self._full((node.id,))) is not None:
+            return _build(full, node.ctx)
+        return node
+
+
+def qualify(tree: ast.Module, other: ast.Module) -> ast.Module:
+    """`tree` with the module prefixes `other` spells and it leaves out put back (in place)."""
+    paths = module_paths(other)
+    return _Qualify(paths).visit(tree) if paths else tree
+
+
+class _Alias(ast.NodeTransformer):
+    def __init__(self, aliases: Mapping[str, ast.expr]) -> None:
+        self.aliases = aliases
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if isinstance(node.ctx, ast.Load) and node.id in self.aliases:
+            return self.aliases[node.id]
+        return node
+
+
+def unalias(tree: ast.Module, aliases: Iterable[tuple[str, str]]) -> ast.Module:
+    """`tree` with each local alias read (`pos` is `self.pos`), in place."""
+    parsed = {}
+    for name, value in aliases:
+        try:
+            parsed[name] = ast.parse(value, mode="eval").body
+        except SyntaxError:
+            continue
+    return _Alias(parsed).visit(tree) if parsed else tree
+
+
+def _squeeze(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _stores(statement: ast.stmt) -> set[tuple[str, ...]]:
+    """The names and dotted paths a statement assigns (or may change by a method call)."""
+    out: set[tuple[str, ...]] = set()
+    for node in ast.walk(statement):
+        if isinstance(node, ast.Name | ast.Attribute) and isinstance(node.ctx, ast.Store | ast.Del):
+            if (path := dotted(node)) is not None:
+                out.add(path)
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+            if (path := dotted(node.func.value)) is not None:
+                out.add(path[:1])  # self.reset() may change any self.x
+    return out
+
+
+@cache
+def source_aliases(source: str, fragment: str) -> tuple[tuple[str, str], ...]:
+    """`(name, path)` for each `name = path` (a name or dotted path, no call) among the
+    statements before the blank's, in straight-line code of the same block, that nothing
+    between reassigns or changes: the two are one value at the blank."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return ()
+    squeeze = _squeeze(fragment)
+    for block in ast.walk(tree):
+        body = getattr(block, "body", None)
+        if not isinstance(body, list):
+            continue
+        for index, statement in enumerate(body):
+            segment = _squeeze(ast.get_source_segment(source, statement) or "")
+            if squeeze not in segment or isinstance(statement, ast.FunctionDef | ast.ClassDef |
+                                                    ast.If | ast.For | ast.While | ast.With |
+                                                    ast.Try):
+                continue
+            aliases: dict[str, tuple[str, ...]] = {}
+            for before in body[:index]:
+                changed = _stores(before)
+                aliases = {name: path for name, path in aliases.items()
+                           if (name,) not in changed and path not in changed and
+                           path[:1] not in changed}
+                if isinstance(before, ast.Assign) and len(before.targets) == 1 and \
+                        isinstance(before.targets[0], ast.Name) and \
+                        (path := dotted(before.value)) is not None and len(path) > 1:
+                    aliases[before.targets[0].id] = path
+            return tuple((name, ".".join(path)) for name, path in aliases.items())
+    return ()
+
+
+def real_names(tree: ast.AST) -> frozenset[tuple]:
+    """The identities of the fixed modules' objects a tree names (`nn.Linear`)."""
+    found = set()
+    for node in ast.walk(tree):
+        path = dotted(node) if isinstance(node, ast.Attribute | ast.Name) else None
+        if path and path[0] in _ROOTS and len(path) > 1:
+            ident = _identity(_resolve(path))
+            if ident is not None:
+                found.add(ident)
+    return frozenset(found)
+
+
+def reads_differently(source: str, fragment: str, typed: str) -> bool:
+    """Whether the fragment is one whole expression of the source but `typed`, put in its
+    place, is not (an operator around the blank binds part of it: the brackets are missing)."""
+    if not source or fragment not in source or typed.strip() == fragment.strip():
+        return False
+    typed = typed.strip()
+    try:
+        ast.parse(typed, mode="eval")  # a statement typed for an expression is compared as
+    except (SyntaxError, ValueError, RecursionError, MemoryError):  # code, not read in place
+        return False
+    try:
+        before = ast.parse(source)
+        after = ast.parse(source.replace(fragment, typed, 1))
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return False
+
+    def whole(tree: ast.AST, text: str, code: str) -> bool:
+        want = _squeeze(re.sub(r"^\((.*)\)$", r"\1", _squeeze(code)))
+        return any(isinstance(node, ast.expr) and _squeeze(
+            ast.get_source_segment(text, node) or "") in (want, _squeeze(code))
+            for node in ast.walk(tree))
+
+    return whole(before, source, fragment) and not whole(after, source.replace(
+        fragment, typed, 1), typed)

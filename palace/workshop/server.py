@@ -48,6 +48,7 @@ from palace.workshop import client
 MAX_REQUEST = 4096  # bytes in a request line
 REQUEST_TIMEOUT = 300.0  # seconds a client may take to send its line (it connects first thing,
 # then finds its exercise: seconds on a machine whose cores are taken)
+SEND_TIMEOUT = 120.0  # seconds a line to the client may wait for room in the socket
 LOCK_WAIT = 15.0  # seconds to wait for the lock (a stale server on its way out still holds it)
 ID = re.compile(r"[a-z0-9][a-z0-9-]{0,63}\Z")
 KEYS = {"check": {"v", "op", "exercise", "levels", "fingerprint"}, "status": {"v", "op"},
@@ -208,7 +209,7 @@ class Server:
                          "(or not a regular file)"})
             return
         _send(conn, {"kind": "accepted", "queued": self.check_lock.locked()})
-        conn.settimeout(None)
+        conn.settimeout(SEND_TIMEOUT)  # a client that stops reading ends its check, not the server
 
         def forward(event: dict[str, Any]) -> None:
             try:

@@ -56,13 +56,15 @@ class Servers:
         self.folder, self.tmp = folder, tmp
         self.seen: set[int] = set()
 
-    def start(self, idle: float = 120, check_timeout: float | None = None) -> subprocess.Popen:
+    def start(self, idle: float = 120, check_timeout: float | None = None,
+              **env_extra: str) -> subprocess.Popen:
         from palace.workshop.runner import _project_root
 
         args = [sys.executable, "-m", "palace.workshop.server", "--idle", str(idle)]
         if check_timeout is not None:
             args += ["--check-timeout", str(check_timeout)]
-        env = dict(os.environ, PALACE_HOME=str(self.folder.parent), PYTHONPATH=_project_root())
+        env = dict(os.environ, PALACE_HOME=str(self.folder.parent), PYTHONPATH=_project_root(),
+                   **env_extra)
         with open(self.folder / client.LOG, "ab") as log:
             process = subprocess.Popen(args, cwd=self.folder, env=env, stdin=subprocess.DEVNULL,
                                        stdout=log, stderr=log, start_new_session=True)
@@ -333,6 +335,19 @@ def test_the_next_check_is_served_by_the_server_with_the_same_report(servers, pa
     assert report(served.stdout) == report(cold.stdout)
     assert "level 2: " in served.stdout and served.stderr == cold.stderr == ""
     assert load_progress()[exercise.id]["attempts"] == 2  # the CLI records it, as before
+
+
+@pytest.mark.slow
+def test_a_one_shot_check_replaces_a_server_that_runs_other_code(servers):
+    servers.start(**{client.ENV_FINGERPRINT: "older code"})
+    old = servers.status()
+    done = cli("check", "ss-exponential", "--level", "1")  # its fingerprint: the fixture's
+    assert done.returncode == 1 and "NotImplementedError" in done.stdout
+    assert "a fresh process" in done.stdout and done.stderr == ""  # checked by itself
+    assert wait_until(lambda: not alive(old["pid"]), START)
+    new = servers.status()  # the one the command started in its place
+    assert new["pid"] != old["pid"]
+    assert "exits (a client runs other code)" in servers.log()
 
 
 @pytest.mark.slow

@@ -47,6 +47,19 @@ def corpus() -> dict[str, dict]:
 PROMPTS = load_palace().prompts()
 
 
+def _first_of_each_kind_per_room() -> set[str]:
+    """The prompts the fast loop grades: the first of each kind in each room (30 of 254). The
+    whole corpus (~18 CPU-s, nearly all of it in the graders and the predict prompts' code) is
+    slow; run it after a grader or prompt change: python -m pytest -q tests/test_answer_corpus.py"""
+    firsts: dict[tuple[str, str], str] = {}
+    for prompt in PROMPTS:
+        firsts.setdefault((prompt.id.split(".")[0], prompt.kind), prompt.id)
+    return set(firsts.values())
+
+
+FAST_PROMPTS = _first_of_each_kind_per_room()
+
+
 @cache
 def context(prompt_id: str) -> dict:
     prompt = load_palace().prompt(prompt_id)
@@ -77,7 +90,9 @@ def test_every_prompt_has_a_corpus_entry_with_three_right_and_two_wrong():
     assert not thin, f"fewer than three right or two wrong answers: {thin}"
 
 
-@pytest.mark.parametrize("prompt", PROMPTS, ids=[p.id for p in PROMPTS])
+@pytest.mark.parametrize("prompt", [
+    pytest.param(p, id=p.id, marks=() if p.id in FAST_PROMPTS else pytest.mark.slow)
+    for p in PROMPTS])
 def test_the_corpus_is_graded_fairly(prompt):
     case = corpus()[prompt.id]
     expected = {want: case[want] for want in ANSWER_LISTS}

@@ -33,7 +33,7 @@ async def finish(app: PalaceApp, pilot) -> None:
     await pilot.pause()
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_inputs_show_each_parameter_with_its_default_and_bounds(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.first")
@@ -78,7 +78,7 @@ async def test_run_key_runs_the_demo_and_draws_every_block(app):
         assert reds, "the upper half of the picture is red"
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_a_typed_value_changes_the_result(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.first")
@@ -90,6 +90,8 @@ async def test_a_typed_value_changes_the_result(app):
         assert "After **0** episodes ε is 1.000" in panel.query_one(Markdown).source
 
 
+# A Pilot app, ~1.9 CPU-s: slow (bounds are refused without Textual in test_demos_*.py)
+@pytest.mark.slow
 async def test_an_out_of_range_value_is_refused_inline_and_nothing_runs(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.first")
@@ -109,7 +111,7 @@ async def test_an_out_of_range_value_is_refused_inline_and_nothing_runs(app):
         assert str(panel.query_one("#error-decay").render()) == ""
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_a_failed_run_clears_the_results_of_the_run_before(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-compass.second")  # the slow demo
@@ -124,6 +126,7 @@ async def test_a_failed_run_clears_the_results_of_the_run_before(app):
         assert not panel.query_one("#demo-results").children
 
 
+@pytest.mark.slow  # a Pilot app, ~1.5 CPU-s (the fast loop keeps the run key)
 async def test_a_failing_demo_shows_a_one_line_error_and_the_app_keeps_running(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.second")
@@ -138,7 +141,7 @@ async def test_a_failing_demo_shows_a_one_line_error_and_the_app_keeps_running(a
         assert app.screen.card_id == "drawing-compass.first"
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_an_unknown_demo_reference_is_a_message_on_the_card(tmp_path):
     app = PalaceApp(tiny_palace(tmp_path))
     async with app.run_test(size=(80, 24)) as pilot:
@@ -149,7 +152,7 @@ async def test_an_unknown_demo_reference_is_a_message_on_the_card(tmp_path):
         assert "no module 'palace.demos.no_such_room'" in panel.last_error
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_a_second_run_overtakes_the_first(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-compass.second")
@@ -172,7 +175,7 @@ async def test_a_second_run_overtakes_the_first(app):
         assert [m.source for m in panel.query(Markdown)] == ["slept 0.0 s"]
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_pictures_in_a_row_sit_side_by_side_and_others_stack(app):
     import numpy as np
 
@@ -190,7 +193,7 @@ async def test_pictures_in_a_row_sit_side_by_side_and_others_stack(app):
         assert left.region.y == right.region.y and left.region.right <= right.region.x
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_a_picture_is_as_tall_as_its_width_allows(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.first")
@@ -201,7 +204,7 @@ async def test_a_picture_is_as_tall_as_its_width_allows(app):
         assert view.size.height == rows == 20 and cols == 40  # 8×8 px grown to max_rows
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_escape_in_a_value_box_leaves_the_box_and_keeps_the_card_and_results(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.first")
@@ -220,7 +223,7 @@ async def test_escape_in_a_value_box_leaves_the_box_and_keeps_the_card_and_resul
         assert not hasattr(app.screen, "card_id")
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_keys_typed_into_a_value_box_stay_in_the_box(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.first")
@@ -235,7 +238,7 @@ async def test_keys_typed_into_a_value_box_stay_in_the_box(app):
         assert panel.runs_finished == 0 and panel.state != "running"  # d did not run it
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_a_bad_value_is_said_once_and_the_old_results_go(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.first")
@@ -254,7 +257,7 @@ async def test_a_bad_value_is_said_once_and_the_old_results_go(app):
         assert not panel.query_one("#demo-results").children, "no old plot under the error"
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_a_boolean_parameter_is_a_switch(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-compass.second")
@@ -270,7 +273,7 @@ async def test_a_boolean_parameter_is_a_switch(app):
         assert "ValueError: asked to fail" in panel.last_error
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_reset_puts_every_value_back_to_its_default(app):
     async with app.run_test(size=(80, 24)) as pilot:
         panel = await open_card(app, pilot, "drawing-table.first")
@@ -298,7 +301,7 @@ def test_the_command_line_names_the_room_number_and_the_changed_values():
     assert command_line("test_app_support:epsilon_demo", (), {}) is None
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps run, out-of-range, failing demo)
+@pytest.mark.slow  # a Pilot app (the fast loop keeps the run key)
 async def test_the_command_line_is_shown_under_a_real_result(tmp_path):
     from palace.content import load_palace
 

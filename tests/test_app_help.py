@@ -116,6 +116,7 @@ async def test_pong_help_lists_only_the_keys_of_its_mode(app, mode, listed, abse
     assert {"q", "escape", "space", "r"} <= keys  # the keys of both modes stay
 
 
+@pytest.mark.slow  # a Pilot app, ~1.4 CPU-s (the help list stays fast)
 async def test_help_closed_before_it_is_mounted_leaves_the_app_running(app):
     # Enter then ? typed fast on a busy machine can close help before its table is mounted;
     # its on_mount then found no DataTable and the app died (NoMatches).

@@ -62,6 +62,7 @@ async def test_arrows_walk_the_winding_route_and_enter_opens(app):
         assert isinstance(app.screen, RoomScreen) and app.screen.room.number == 2
 
 
+@pytest.mark.slow  # a Pilot walk, ~2.4 CPU-s (test_app_map_room keeps the room screen fast)
 async def test_a_room_lists_its_objects_and_walks_to_its_neighbours(app):
     async with app.run_test(size=(80, 24)) as pilot:
         await settle(app, pilot)
@@ -77,6 +78,7 @@ async def test_a_room_lists_its_objects_and_walks_to_its_neighbours(app):
         assert isinstance(app.screen, MapScreen)
 
 
+@pytest.mark.slow  # a Pilot walk, ~3.7 CPU-s (test_app_card_keys keeps the card screen fast)
 async def test_every_card_of_a_room_opens_with_story_first_and_its_live_code(app):
     async with app.run_test(size=(80, 24)) as pilot:
         await settle(app, pilot)

@@ -13,6 +13,10 @@ from palace.check import check_content
 FIXTURES = Path(__file__).parent / "fixtures"
 GOOD = FIXTURES / "content_good"
 ROOM = GOOD / "rooms" / "alpha.toml"
+# ~100 checks of the fixture palace, ~4.6 CPU-s; test_check_fixtures.py and test_hostile_content.py
+# keep palace check's errors in the fast loop.
+pytestmark = pytest.mark.slow
+
 WRONG_VALUES = ["1", "[1]", "{ a = 1 }"]
 
 

@@ -86,6 +86,9 @@ def _rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+# Three real training runs and a plot, ~6 CPU-s: slow (the full-disk test keeps palace train end
+# to end in the fast loop)
+@pytest.mark.slow
 def test_a_short_cartpole_run_writes_everything_and_resumes(capsys, tmp_path):
     from PIL import Image
 
@@ -130,6 +133,9 @@ def test_a_short_cartpole_run_writes_everything_and_resumes(capsys, tmp_path):
     assert (run / "last").read_bytes() == before
 
 
+# 60 steps of the seed preset and a whole game of Pong in eval, ~9 CPU-s: slow (test_dqn_agent
+# trains the seed pipeline in the fast loop)
+@pytest.mark.slow
 def test_a_short_real_pong_run_with_the_seed_preset(capsys, tmp_path):
     """The article's pipeline end to end on real ALE Pong: fill, train, checkpoint, eval."""
     from dqn.checkpoint import load_agent

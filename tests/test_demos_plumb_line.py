@@ -209,6 +209,7 @@ def test_fill_buffer_zero_percent_and_bounds():
 # ---------------------------------------------------------------- correlation
 
 
+@pytest.mark.slow  # ~2 CPU-s of real Pong (the correlation demo's small-batch test stays fast)
 def test_correlation_consecutive_batches_are_alike_random_ones_are_not():
     blocks = run("correlation")
     rows = table(blocks).rows

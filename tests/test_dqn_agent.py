@@ -225,7 +225,10 @@ def test_state_dict_round_trip_is_weights_only_safe():
     assert twin.optimizer.state_dict()["state"].keys() == agent.optimizer.state_dict()["state"].keys()
 
 
-@pytest.mark.parametrize("replay,overlap", [("uniform", False), ("frames", False), ("frames", True)])
+# Each ~0.8 CPU-s of real Pong training: the fast loop keeps the nature preset's own parts.
+@pytest.mark.parametrize("replay,overlap", [pytest.param("uniform", False, marks=pytest.mark.slow),
+                                            pytest.param("frames", False, marks=pytest.mark.slow),
+                                            ("frames", True)])
 def test_nature_pipeline_states_are_numpy_and_train(replay, overlap):
     config = get_preset("nature").with_overrides({"buffer_size": "40", "batch_size": "4",
                                                   "learning_starts": "8", "replay": replay,

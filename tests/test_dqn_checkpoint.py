@@ -80,7 +80,8 @@ def test_pong_cnn_round_trip_and_architecture_check(tmp_path):
         load_agent(cart, expect_obs_shape=(4, 84, 84))
 
 
-@pytest.mark.parametrize("overlap", ["false", "true"])
+# ~1 CPU-s each; the overlapped twin is slow (test_dqn_overlap keeps overlap in the fast loop).
+@pytest.mark.parametrize("overlap", ["false", pytest.param("true", marks=pytest.mark.slow)])
 def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path, overlap):
     """Stop after 6 episodes, resume to 14: same returns, weights, optimizer, ε and counters.
 

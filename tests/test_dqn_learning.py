@@ -2,12 +2,17 @@
 
 import gymnasium as gym
 import numpy as np
+import pytest
 import torch
 
 from dqn.agent import AgentDQN
 from dqn.config import get_preset
 from dqn.replay import build_replay_buffer
 from dqn.seeding import set_config_seed
+
+# ~5 CPU-s of training; the fast loop keeps the Bellman target's and one update's unit tests
+# (test_dqn_agent.py).
+pytestmark = pytest.mark.slow
 
 N_STATES = 5  # 0..3 are ordinary, 4 is the goal (terminal)
 GAMMA = 0.9

@@ -62,6 +62,7 @@ def test_the_nature_preset_overlaps_and_the_others_do_not():
 
 
 @pytest.mark.parametrize("overlap", [True, False])
+@pytest.mark.slow  # real training, ~1 CPU-s each (the fast loop keeps four overlap tests)
 def test_the_short_switch_interval_lasts_while_overlapped_training_runs(overlap):
     """Set on the first step, put back when the loop stops early; the one-thread loop leaves it."""
     sys.setswitchinterval(0.005)
@@ -107,6 +108,7 @@ def test_a_target_sync_during_an_update_waits_for_it():
 
 
 @pytest.mark.parametrize("tau,interval", [("1.0", "12"), ("0.5", "1")])
+@pytest.mark.slow  # two real runs each, ~3.5 CPU-s (the one-update-behind test stays fast)
 def test_with_random_actions_overlap_gives_bit_for_bit_the_one_thread_updates(tau, interval):
     """ε = 1: the policy is never asked, so both loops see the same transitions.
 
@@ -158,6 +160,7 @@ def test_the_acting_copy_is_exactly_one_update_behind():
     env.close()
 
 
+@pytest.mark.slow  # two real runs, ~3 CPU-s (the one-update-behind test stays fast)
 def test_overlapped_training_is_deterministic_and_runs_on_a_second_thread():
     """ε falls from 1 to 0 over 60 steps so the lagging policy chooses many actions."""
     threads: set[str] = set()
@@ -182,6 +185,7 @@ def test_overlapped_training_is_deterministic_and_runs_on_a_second_thread():
     assert denormals == {0.0}  # flush_denormal reaches the learner thread too
 
 
+@pytest.mark.slow  # real training and a twin, ~1.3 CPU-s (the one-update-behind test stays fast)
 def test_state_dict_waits_for_the_update_and_keeps_the_acting_copy():
     agent, env, buffer = build(epsilon_start="0", epsilon_min="0")
     events = agent.train(env, buffer, steps=60)

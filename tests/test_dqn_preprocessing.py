@@ -104,6 +104,7 @@ def test_episode_end_mid_step_pads_the_stack():
     env.close()
 
 
+@pytest.mark.slow  # 1,203 frames of Pong, ~1 CPU-s (the padding tests stay fast)
 def test_step_rewards_sum_to_raw_rewards_up_to_an_episode_end():
     # 1,203 frames: a few points are played, and the last step stops after 3 frames (padded).
     raw = RawRewards(make_pong(max_episode_steps=1203))
@@ -123,6 +124,7 @@ def test_step_rewards_sum_to_raw_rewards_up_to_an_episode_end():
     env.close()
 
 
+@pytest.mark.slow  # Pong to its first point, ~1 CPU-s (the padding tests stay fast)
 def test_point_scored_in_a_padded_step_counts_once():
     # Find the emulator frame where the first point is scored when nobody moves (ALE Pong is
     # deterministic for a given seed), then end the episode on exactly that frame, arranged so

@@ -1,5 +1,6 @@
 """Same seed + same config ⇒ the same run: actions, rewards and losses step for step."""
 
+import pytest
 import torch
 
 from dqn.agent import AgentDQN
@@ -8,6 +9,10 @@ from dqn.envs import make_env
 from dqn.events import StepEvent
 from dqn.replay import build_replay_buffer
 from dqn.seeding import set_config_seed
+
+# Two or three real runs per test (5-7 CPU-s each); the fast loop keeps exact repeats in
+# test_dqn_checkpoint's resume test and test_dqn_training_run's evaluation streams.
+pytestmark = pytest.mark.slow
 
 
 def record(config, steps, fill_percent=0.0):

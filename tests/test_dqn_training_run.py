@@ -26,6 +26,7 @@ def _play(session, should_stop=lambda: False):
     return list(session.events(should_stop))
 
 
+@pytest.mark.slow  # real training and a resume, ~6 CPU-s (the run-clock resume test stays fast)
 def test_a_stopped_frame_buffer_run_resumes_with_its_buffer_full(tmp_path, one_torch_thread):
     session = new_session(SMALL_PONG, tmp_path)
     _play(session)

@@ -69,6 +69,7 @@ def _paddle_path(events: list[float], seconds: float) -> list[int]:
         game.close()
 
 
+@pytest.mark.slow  # ~1.5 CPU-s of real Pong (w/s moving the paddle and the hold tests stay fast)
 def test_a_tap_moves_the_paddle_a_few_pixels_and_a_held_key_moves_it_steadily():
     tap = _paddle_path([0.0], 0.8)
     assert 3 <= tap[0] - tap[-1] <= 20, f"a tap moved {tap[0] - tap[-1]} px of the 165 px court"
@@ -231,6 +232,7 @@ def test_the_atari_view_builds_the_same_states_as_gymnasiums_wrappers():
         raw.close()
 
 
+@pytest.mark.slow  # ~1.5 CPU-s of real Pong (the Atari view test stays fast)
 def test_a_six_action_atari_agent_plays_with_its_own_actions_and_a_decision_every_4_frames(tmp_path):
     from pong_agents import pong_agent_file
 
@@ -256,6 +258,7 @@ def test_a_six_action_atari_agent_plays_with_its_own_actions_and_a_decision_ever
         agent.close()
 
 
+@pytest.mark.slow  # ~1.8 CPU-s of real Pong (storing your play stays fast)
 def test_playing_beside_an_atari_agent_still_records_your_game_the_articles_way(tmp_path):
     from pong_agents import pong_agent_file
 

@@ -153,6 +153,7 @@ def test_a_registered_kind_is_prepared_graded_and_rated(tmp_path, backwards, fix
     assert code_focus(palace.card(prompt.card_id), "fixture_code:discounted") == []
 
 
+@pytest.mark.slow  # a Pilot review, ~1.3 CPU-s (the registry's own tests stay fast)
 async def test_the_review_screen_asks_a_registered_kind(tmp_path, backwards, fixture_code):
     from textual.widgets import Input
 

@@ -77,7 +77,8 @@ def test_a_sixth_room_loads_with_its_demos_module(six_rooms):
 
 
 # 100x32 is a second Pilot app of the same walk: slow (CI runs it); 80x24 stays in the fast loop
-@pytest.mark.parametrize("size", [(80, 24), pytest.param((100, 32), marks=pytest.mark.slow)])
+@pytest.mark.slow  # a Pilot walk, ~3.5 CPU-s (the sixth room's demos and prompts stay fast)
+@pytest.mark.parametrize("size", [(80, 24), (100, 32)])
 async def test_the_map_shows_six_rooms_and_walks_them(six_rooms, size):
     app = PalaceApp(six_rooms)
     async with app.run_test(size=size) as pilot:
@@ -112,7 +113,7 @@ async def test_the_map_shows_six_rooms_and_walks_them(six_rooms, size):
         assert "palace demo 6 echo" in line
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps the six-room map walk)
+@pytest.mark.slow  # a Pilot app (the sixth room's demos and prompts stay fast)
 async def test_help_lists_the_number_keys_of_the_rooms_there_are(six_rooms, tmp_path):
     from palace.screens.help import screen_keys
 

@@ -58,6 +58,7 @@ async def test_t_on_a_card_opens_the_workshop_with_its_own_exercises(size):
         assert isinstance(app.screen, CardScreen) and app.screen.card_id == CARD
 
 
+@pytest.mark.slow  # a Pilot app, ~2.2 CPU-s (t on a card with exercises stays fast)
 async def test_a_card_without_exercises_has_no_workshop_key():
     cards = {e.card for e in load_exercises()}
     palace = load_palace()

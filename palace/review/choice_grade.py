@@ -105,7 +105,7 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
         return chosen(index)  # a phrase the prompt's `accept` gives for one option
     if (index := _option_by_words(typed, options)) is not None:
         return chosen(index)
-    if (index := option_by_meaning(typed, options)) is not None:
+    if (index := option_by_meaning(clean(given), options)) is not None:
         return chosen(index)  # the learner's own words for one option (choice_words.py)
     raise AskAgain(f"that names no option: type {letters} or the start of an option")
 

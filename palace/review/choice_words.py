@@ -5,7 +5,9 @@ network', 'reproducibility', '4x the learning rate') names an option when the wo
 that option apart are in the answer. Words are compared by their Snowball stems
 ('reproducibility' and 'reproduced' are 'reproduc'), a few synonyms ('net' and 'network',
 'argmax' and 'largest', 'immediate' and 'next'), and numbers by value ('1M' is 'a million',
-'4x' is 'multiply … 4').
+'4x' is 'multiply … 4'), a CamelCase name by its words ('BinaryReplayBuffer' has 'binary'),
+'can't' and 'cannot' as negations, and 'cut off', 'avoid', 'prevent' as ones ('to cut off the
+future term' is 'no future term').
 
 Each word of the answer weighs by how few options have it: a word only one option has weighs 1,
 a word every option has weighs nothing. The option named is the one the answer's words weigh
@@ -116,7 +118,9 @@ def _number(text: str) -> str | None:
 @cache
 def words(text: str) -> Words:
     """The answer's (or an option's) words as stems, asserted or ruled out."""
-    text = clean(text).casefold().replace("’", "'").replace("′", "'")
+    # 'BinaryReplayBuffer' is 'binary replay buffer', 'RuntimeError' a 'runtime error'
+    text = re.sub(r"(?<=[a-z])(?=[A-Z][a-z])", " ", clean(text))
+    text = text.casefold().replace("’", "'").replace("′", "'")
     for pattern, replacement in _CONTRACTIONS:
         text = pattern.sub(replacement, text)
     for letter, name in _GREEK.items():

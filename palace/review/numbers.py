@@ -43,7 +43,7 @@ _SCI = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+))\s*[x×*·]\s*10\s*(?:\^|\*\*)\s*
 _POW = re.compile(r"^10\s*(?:\^|\*\*)\s*([-+]?\d+)$")
 _THOUSANDS = re.compile(r"^[-+]?[1-9]\d{0,2}(?:[, ]\d{3})+(?:\.\d+)?$")
 _DECIMAL_COMMA = re.compile(r"^[-+]?\d*,\d+$")
-_ARITHMETIC = re.compile(r"^[\d.\s+\-*/×x·()^]+$")
+_ARITHMETIC = re.compile(r"^[\d.,\s+\-*/×x·()^]+$")  # a comma only as thousands (below)
 _TRAILING_WORD = re.compile(r"^(.*?\S)\s+[a-z][a-z\-']*$", re.IGNORECASE)
 _PERCENT = re.compile(r"\s*(?:%|percent|per\s*cent|pct)$", re.IGNORECASE)
 
@@ -169,10 +169,13 @@ def _evaluate(node: ast.AST) -> float:
 
 
 def arithmetic(text: str) -> float | None:
-    """'210x160x3', '64 × 7 × 7', '10000 / 156', '1 - 0.21': numbers and + - * / only."""
+    """'210x160x3', '64 × 7 × 7', '10,000 / 156', '1 - 0.21': numbers and + - * / only."""
     if not _ARITHMETIC.match(text) or not re.search(r"\d\s*[+\-*/×x·^]\s*[\d(.]", text):
         return None
     expression = re.sub(r"[×x·]", "*", text).replace("^", "**")
+    # '10,000 / 156': a number grouped in thousands is one operand, not a tuple
+    expression = re.sub(r"(?<![\d.,])\d{1,3}(?:,\d{3})+(?![\d,])",
+                        lambda m: m.group(0).replace(",", ""), expression)
     if "***" in expression or len(expression) > MAX_NUMBER_CHARS:
         return None
     try:

@@ -16,10 +16,13 @@ _ORDER_NUMBERS = re.compile(r"^[\d\s,;|>→\-–—=.:/+)(\[\]]+$")
 
 def _name_score(part: str, name: str) -> float:
     """How well a typed part names an item: similar text, or its words all in the item
-    (compared by their stems: 'observe' names 'The agent observes the current state')."""
+    (compared by their stems: 'observe' names 'The agent observes the current state'), each
+    whole or as the start of one of the item's words."""
     words = key_words(part).split() or part.split()  # 'a' is a filler word, and an item
     name_words = set(key_words(name).split()) | set(name.split())
-    cover = sum(1 for w in words if w in name_words) / len(words) if words else 0.0
+    # a word may be the start of the item's ('gray' for 'Grayscale', 'norm' for 'normalise')
+    cover = sum(1 for w in words if w in name_words or len(w) >= 3 and any(
+        n.startswith(w) for n in name_words)) / len(words) if words else 0.0
     return max(similarity(part, name), cover * 0.95)
 
 

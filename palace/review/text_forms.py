@@ -79,9 +79,9 @@ def same_compound(given: str, answer: str) -> list[tuple[str, str]]:
 
 
 # 'the answer, as/so/because … (its reason)'
-_REASON = re.compile(r"^(.*?\w.*?)\s*(?:,|;|:|\s[-–—]\s)\s*(?:as|so|because|since|which|like|"
+_REASON = re.compile(r"^(.*?\w.*?)(?:\s*(?:,|;|:|\s[-–—]\s)\s*(?:as|so|because|since|which|like|"
                      r"i\.?\s?e\.?|e\.?\s?g\.?|that\s+is|meaning|thanks\s+to|due\s+to|hence|"
-                     r"therefore|thus)\b(.*)$", re.IGNORECASE)
+                     r"therefore|thus)|\s+because)\b(.*)$", re.IGNORECASE)
 _NEGATIVE = re.compile(r"\b(?:not|no|never|n't|cannot|nor|rather|instead|opposed|unlike|nothing|"
                        r"none|neither)\b",
                        re.IGNORECASE)

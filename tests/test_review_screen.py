@@ -242,6 +242,38 @@ async def test_an_answer_typed_while_preparing_is_graded_once_ready(palace_home)
 
 
 @pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
+async def test_an_empty_enter_while_preparing_is_not_graded(palace_home, monkeypatch):
+    import threading
+
+    import palace.screens.review as review_screen
+
+    gate = threading.Event()  # the real prepare runs only once the test opens the gate
+    real_prepare = review_screen.prepare
+
+    def gated(*args, **kwargs):
+        assert gate.wait(60)
+        return real_prepare(*args, **kwargs)
+
+    monkeypatch.setattr(review_screen, "prepare", gated)
+    app = ReviewApp(make_palace(), scope="stone.robot")
+    async with app.run_test(size=(80, 24)) as pilot:
+        try:
+            await pilot.pause()
+            screen = pilot.app.screen
+            assert isinstance(screen, ReviewScreen) and screen.phase == "loading"
+            await pilot.press("enter")  # a reflex Enter, before the question is ready
+            await pilot.pause()
+            assert screen._pending is None
+        finally:
+            gate.set()  # a failure above must not leave the worker waiting
+        screen = await _ready(pilot)
+        assert screen.phase == "asking"  # asked, not graded "no answer"
+        await pilot.press("3", "enter")
+        assert screen.phase == "graded" and "right" in _text(screen, "#result")
+    assert _reviews() == []  # nothing rated yet, and no lapse stored
+
+
+@pytest.mark.slow  # a Pilot review (the fast loop keeps the full answer-rate-undo-finish walk)
 async def test_the_palace_app_opens_a_scoped_review_and_returns(palace_home):
     from palace.app import PalaceApp
 

@@ -272,6 +272,8 @@ class ReviewScreen(Screen):
     def check_answer(self, event: Input.Submitted) -> None:
         event.stop()
         if self.phase == "loading" and self.session is not None:
+            if not event.value.strip():  # a reflex Enter before the question is on screen is
+                return  # not "no answer": grading it would feed the schedule a false lapse
             self._pending = event.value
             self.query_one("#lines", Static).update("preparing… your answer is checked as "
                                                     "soon as the prompt is ready")

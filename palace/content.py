@@ -228,6 +228,9 @@ def display_path(path: Path) -> str:
 # ---------------------------------------------------------------- placeholders
 
 
+RUN_GROUP = "pong_run"  # {pong_run.NAME}: the shipped Pong run's figures (palace.shipped)
+
+
 @functools.cache
 def preset_values() -> dict[str, dict[str, Any]]:
     """{preset: {field: value}} from dqn.config (which imports no torch)."""
@@ -239,13 +242,23 @@ def preset_values() -> dict[str, dict[str, Any]]:
     for name in config.PRESETS:
         preset = config.get_preset(name)
         values[name] = {f.name: getattr(preset, f.name) for f in dataclasses.fields(preset)}
-    # {pong_run.NAME}: the shipped Pong run's figures, computed from its files (palace.shipped).
+    return values
+
+
+@functools.cache
+def run_values() -> dict[str, Any] | None:
+    """The shipped run's figures, computed from its files, or None in a checkout without it.
+    Read only when a text names {pong_run.*}: it costs numpy and two CSV files."""
     from palace.shipped import shipped_summary
 
     summary = shipped_summary()
-    if summary is not None:
-        values["pong_run"] = summary.values()
-    return values
+    return None if summary is None else summary.values()
+
+
+def _placeholder_group(group: str) -> dict[str, Any] | None:
+    if group == RUN_GROUP:
+        return run_values()
+    return preset_values().get(group)
 
 
 def format_value(value: Any, spec: str = "") -> str:
@@ -264,19 +277,20 @@ def format_value(value: Any, spec: str = "") -> str:
 
 def placeholder_problem(match: re.Match[str]) -> str | None:
     """Why a placeholder cannot be filled, or None when it can."""
-    values = preset_values()
     preset, name, spec = match.group(1), match.group(2), match.group(3)
-    if preset not in values:
-        return f"unknown placeholder {match.group(0)}: no preset {preset!r} (presets: {', '.join(values)})"
-    if name not in values[preset]:
+    values = _placeholder_group(preset)
+    if values is None:
+        groups = [*preset_values(), *([RUN_GROUP] if run_values() is not None else [])]
+        return f"unknown placeholder {match.group(0)}: no preset {preset!r} (presets: {', '.join(groups)})"
+    if name not in values:
         import difflib
 
-        near = difflib.get_close_matches(name, list(values[preset]), n=1)
+        near = difflib.get_close_matches(name, list(values), n=1)
         hint = f" (did you mean {{{preset}.{near[0]}}}?)" if near else ""
         return f"unknown placeholder {match.group(0)}: {preset} has no field {name!r}{hint}"
     if spec:
         try:
-            format(values[preset][name], spec)
+            format(values[name], spec)
         except (ValueError, TypeError) as exc:
             return f"placeholder {match.group(0)}: bad format spec ({exc})"
     return None
@@ -290,7 +304,9 @@ def fill_placeholders(text: str) -> str:
     def replace(match: re.Match[str]) -> str:
         if placeholder_problem(match) is not None:
             return match.group(0)
-        return format_value(preset_values()[match.group(1)][match.group(2)], match.group(3) or "")
+        values = _placeholder_group(match.group(1))
+        assert values is not None  # placeholder_problem said it can be filled
+        return format_value(values[match.group(2)], match.group(3) or "")
 
     return PLACEHOLDER.sub(replace, text)
 

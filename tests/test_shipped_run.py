@@ -49,14 +49,14 @@ def test_a_broken_record_is_refused_naming_the_file(tmp_path):
 def shipped_run(tmp_path, monkeypatch):
     """palace.shipped pointed at a written run; the placeholder cache forgotten before and after."""
     import palace.shipped
-    from palace.content import preset_values
+    from palace.content import run_values
 
     run = write_run(tmp_path / "pong-run")
     monkeypatch.setattr(palace.shipped, "RUN_DIR", run)
-    preset_values.cache_clear()
+    run_values.cache_clear()
     yield run
     monkeypatch.undo()
-    preset_values.cache_clear()
+    run_values.cache_clear()
 
 
 def test_the_cards_experiment_draws_the_runs_curves_from_its_files(shipped_run):

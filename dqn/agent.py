@@ -37,7 +37,7 @@ from dqn.events import EpisodeEvent, StepEvent
 from dqn.network import build_network
 from dqn.overlap import Learner, build_learner
 from dqn.replay_base import Experience, ReplayMemory
-from dqn.schedules import exponential_epsilon, linear_epsilon
+from dqn.schedules import exponential_epsilon, linear_epsilon, linear_learning_rate
 
 
 def choose_device(name: str = "auto") -> torch.device:
@@ -247,6 +247,18 @@ class AgentDQN(AgentState):
         if c.epsilon_schedule == "exponential":
             return exponential_epsilon(epsilon, c.epsilon_min, c.epsilon_decay)
         return linear_epsilon(self.step, c.epsilon_start, c.epsilon_min, c.epsilon_decay_steps)
+
+    def schedule_learning_rate(self) -> None:
+        """Set the optimizer's rate for the next update from the step counter (linear decay when
+        learning_rate_decay_steps is set; otherwise nothing changes). The learners call it while
+        no update is in flight, so the overlapped loop stays exactly the one-thread loop."""
+        c = self.config
+        if c.learning_rate_decay_steps <= 0:
+            return
+        rate = linear_learning_rate(self.step, c.learning_rate, c.learning_rate_end,
+                                    c.learning_rate_decay_steps)
+        for group in self.optimizer.param_groups:
+            group["lr"] = rate
 
     # ---- episodes ----
     def _done_flag(self, terminated: bool, truncated: bool) -> bool:

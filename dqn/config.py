@@ -76,6 +76,12 @@ class Config:
     gamma: float = _field(0.99, "discount factor γ", low=0, high=1)
     optimizer: str = _field("rmsprop", "optimizer of q_online", choices=("rmsprop", "adam"))
     learning_rate: float = _field(0.00025, "optimizer learning rate", low=0, high=1, low_open=True)
+    learning_rate_end: float = _field(0.0, "linear learning-rate decay: the rate reached after "
+                                      "learning_rate_decay_steps agent steps, then held",
+                                      low=0, high=1)
+    learning_rate_decay_steps: int = _field(0, "agent steps from learning_rate to "
+                                            "learning_rate_end (0 = a constant learning_rate)",
+                                            low=0)
     loss: str = _field("mse", "loss between y and ŷ: mse (article) or huber (paper)", choices=("mse", "huber"))
     max_grad_norm: float = _field(0.0, "clip the gradient norm to this (0 = no clipping)", low=0)
     target_update_interval: int = _field(65, "sync q_target every this many episodes or steps", low=1)
@@ -115,6 +121,9 @@ class Config:
                               f"epsilon_start ({self.epsilon_start})")
         if self.episodes == 0 and self.total_steps == 0:
             raise ConfigError("episodes and total_steps are both 0: give one training budget")
+        if self.learning_rate_decay_steps > 0 and self.learning_rate_end <= 0:
+            raise ConfigError("learning_rate_end must be > 0 when learning_rate_decay_steps is "
+                              "set: a rate of 0 would stop learning")
         if self.replay == "binary" and self.batch_size < 2:
             raise ConfigError("batch_size: the binary replay buffer needs at least 2 (half from each side)")
 

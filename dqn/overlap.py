@@ -56,6 +56,7 @@ class SameThreadLearner:
 
     def update(self, replay_buffer: ReplayMemory) -> float | None:
         """One gradient step now; its loss, or None while the buffer is short."""
+        self._agent.schedule_learning_rate()
         return self._agent._train_q_online(replay_buffer)
 
     def sync_target(self) -> None:
@@ -105,6 +106,7 @@ class OverlappedLearner:
             self.wait()
         batch = agent._sample_targets(replay_buffer)  # meanwhile the update in flight runs on
         self.wait()
+        agent.schedule_learning_rate()  # nothing in flight: the rate the one-thread loop uses
         with torch.no_grad():  # the steps until the next training step act on these weights
             for actor, online in zip(self.q_actor.parameters(), agent.q_online.parameters(), strict=True):
                 actor.copy_(online)

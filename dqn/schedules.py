@@ -1,4 +1,4 @@
-"""Exploration schedules: how ε shrinks during training.
+"""Schedules: how ε (and, when asked, the learning rate) shrinks during training.
 
 The article decays ε once per episode, exponentially; the Nature paper decays it linearly per
 step (per frame, in fact) and then holds it at the floor.
@@ -20,6 +20,11 @@ def linear_epsilon(step: int, start: float, end: float, duration: int) -> float:
         return end
     fraction = min(max(step, 0) / duration, 1.0)
     return start + fraction * (end - start)
+
+
+def linear_learning_rate(step: int, start: float, end: float, duration: int) -> float:
+    """The learning rate after `step` steps of the same straight line, from `start` to `end`."""
+    return linear_epsilon(step, start, end, duration)
 
 
 def episodes_to_floor(epsilon0: float, epsilon_min: float, epsilon_decay: float) -> int:

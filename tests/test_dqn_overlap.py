@@ -215,3 +215,33 @@ def test_an_error_in_the_learner_thread_reaches_the_training_loop():
         for _ in agent.train(env, buffer, steps=40):
             pass
     env.close()
+
+
+def test_a_decaying_learning_rate_is_set_before_each_update_the_same_in_both_loops():
+    """learning_rate falls linearly to learning_rate_end over learning_rate_decay_steps agent
+    steps; each update uses the rate of its own step, overlapped or not, bit for bit."""
+    from dqn.config import ConfigError
+    from dqn.schedules import linear_learning_rate
+
+    decay = {"epsilon_start": "1", "epsilon_min": "1", "learning_rate": "0.001",
+             "learning_rate_end": "0.0001", "learning_rate_decay_steps": "40"}
+    runs = {}
+    for overlap in (False, True):
+        agent, env, buffer = build(overlap=str(overlap), **decay)
+        rates = [(e.step, agent.optimizer.param_groups[0]["lr"]) for e in agent.train(env, buffer, steps=60)
+                 if isinstance(e, StepEvent) and e.step > 16 and e.step % 4 == 0]
+        agent.wait_for_learner()
+        runs[overlap] = agent, rates
+        env.close()
+    expected = [(step, linear_learning_rate(step, 1e-3, 1e-4, 40)) for step in range(20, 61, 4)]
+    assert runs[False][1] == runs[True][1] == expected
+    assert expected[-1][1] == pytest.approx(1e-4) and expected[0][1] == pytest.approx(1e-3 - 0.5 * 9e-4)
+    assert same(weights(runs[False][0].q_online), weights(runs[True][0].q_online))
+    constant, env, buffer = build(overlap="false", **{**decay, "learning_rate_decay_steps": "0"})
+    for _ in constant.train(env, buffer, steps=60):
+        pass
+    env.close()
+    assert constant.optimizer.param_groups[0]["lr"] == 1e-3  # 0 steps: the rate never moves
+    assert not same(weights(constant.q_online), weights(runs[False][0].q_online))
+    with pytest.raises(ConfigError, match="learning_rate_end must be > 0"):
+        get_preset("nature").with_overrides({"learning_rate_decay_steps": "10"})

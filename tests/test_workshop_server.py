@@ -259,6 +259,7 @@ def test_the_folder_is_made_private(palace_home):
     assert stat.S_IMODE(os.lstat(folder).st_mode) == 0o700
 
 
+@pytest.mark.slow  # waits out its 10 s idle timeout (the SIGTERM and vanished-home exits stay fast)
 def test_the_idle_timeout_ends_the_server_and_leaves_no_process_or_temp_folder(servers):
     servers.start(idle=10)
     status = servers.status(until=lambda s: s["spare"] is not None)

@@ -81,10 +81,10 @@ def server_ready(folder, seconds: float = 900) -> dict:
     raise SystemExit(f"the check server was not ready in {seconds:.0f} s")
 
 
-def timed_served(folder, exercise_id: str) -> tuple[float, bool]:
+def timed_served(folder, exercise_id: str, *extra: str) -> tuple[float, bool]:
     """A one-shot `palace workshop check ID` answered by the warm check server."""
     before = server_ready(folder)
-    seconds, passed = timed_cold(exercise_id)
+    seconds, passed = timed_cold(exercise_id, *extra)
     after = server_ready(folder)
     if after["pid"] != before["pid"] or after["spare"] == before["spare"]:
         raise SystemExit(f"{exercise_id}: the check server did not run the check")
@@ -264,15 +264,18 @@ def _timed(args, exercises, together, levels, started, folder) -> int:
                       f"{ref_report.seconds:6.1f} s warm · start {'PASSES' if start_report.passed else 'fails'} "
                       f"· {first[:90]}", flush=True)
                 print(f"{'':<22} the reference's {timing_line(ref_report)}", flush=True)
+                # The one-shot commands check the same levels (without --level, an exercise
+                # with a level 3 would also train CartPole: not a level 1+2 figure).
+                only = [arg for n in run_levels for arg in ("--level", str(n))]
                 if together and not args.no_cold:
-                    seconds, passed = timed_cold(exercise.id, "--no-server")
+                    seconds, passed = timed_cold(exercise.id, "--no-server", *only)
                     times.setdefault("level 1+2 cold CLI", []).append(seconds)
                     targets["level 1+2 cold CLI"] = TARGETS[12]
                     bad += not passed
-                    print(f"{'':<22} `palace workshop check {exercise.id} --no-server` (one-shot, "
+                    print(f"{'':<22} `palace workshop check {exercise.id} {' '.join(only)} --no-server` (one-shot, "
                           f"cold): {'pass' if passed else 'FAIL'} {seconds:.1f} s", flush=True)
                 if folder is not None:
-                    seconds, passed = timed_served(folder, exercise.id)
+                    seconds, passed = timed_served(folder, exercise.id, *only)
                     times.setdefault("level 1+2 one-shot CLI, server warm", []).append(seconds)
                     targets["level 1+2 one-shot CLI, server warm"] = TARGETS[12]
                     bad += not passed
@@ -281,7 +284,7 @@ def _timed(args, exercises, together, levels, started, folder) -> int:
                     times.setdefault("one-shot CLI, server warm: the command's own CPU seconds",
                                      []).append(LAST_CPU[0])
                     targets["one-shot CLI, server warm: the command's own CPU seconds"] = TARGETS[12]
-                    print(f"{'':<22} `palace workshop check {exercise.id}` (one-shot, server "
+                    print(f"{'':<22} `palace workshop check {exercise.id} {' '.join(only)}` (one-shot, server "
                           f"warm): {'pass' if passed else 'FAIL'} {seconds:.1f} s ({LAST_CPU[0]:.2f} s "
                           "of CPU in the command itself)", flush=True)
             write_file(path, "")  # the next level starts from the starting file again

@@ -12,34 +12,16 @@ import socket
 import stat
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from process_support import alive, wait_until
 
 from palace.cli import main
 from palace.workshop import client
 
 START = 180.0  # seconds a server may take to start on a busy 2-core machine
 READY = 600.0  # seconds its spare may take to import torch and train its few steps there
-
-
-def alive(pid: int) -> bool:
-    """The process runs (a zombie left to init runs nothing)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (OSError, IndexError):
-        return False
-    return state not in ("Z", "X")
-
-
-def wait_until(condition, seconds: float) -> bool:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.1)
-    return bool(condition())
 
 
 def is_server(pid: int) -> bool:

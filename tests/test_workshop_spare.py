@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from process_support import alive, wait_until
 
 from palace.workshop import runner
 from palace.workshop.files import ensure_file, write_file
@@ -33,20 +34,7 @@ def ready_spare() -> int:
 
 def gone(pid: int) -> bool:
     """The process has ended (or is a zombie left to init: it runs nothing)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (FileNotFoundError, ProcessLookupError, IndexError):
-        return True
-    return state in ("Z", "X")
-
-
-def wait_until(condition, seconds: float) -> bool:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.1)
-    return condition()
+    return not alive(pid)
 
 
 def learner(exercise_id: str, body: str):

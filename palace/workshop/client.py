@@ -129,14 +129,21 @@ def server_alive(folder: Path) -> bool:
     return False
 
 
-def remove_stale_socket(path: Path) -> bool:
-    """Remove `path` if it is a socket of ours (a dead server's); anything else stays."""
+def own_socket(path: Path) -> bool:
+    """True when `path` is a socket of ours, False when there is none; Refused otherwise."""
     try:
         info = os.lstat(path)
     except FileNotFoundError:
         return False
     if not stat.S_ISSOCK(info.st_mode) or info.st_uid != os.getuid():
         raise Refused(f"{path}: not a socket of yours; move it away")
+    return True
+
+
+def remove_stale_socket(path: Path) -> bool:
+    """Remove `path` if it is a socket of ours (a dead server's); anything else stays."""
+    if not own_socket(path):
+        return False
     path.unlink()
     return True
 
@@ -180,12 +187,8 @@ def peer_uid(conn: socket.socket) -> int:
 def connect(folder: Path) -> socket.socket | None:
     """A connection to the running server, or None (none there; a dead one's socket removed)."""
     path = folder / SOCKET
-    try:
-        info = os.lstat(path)
-    except FileNotFoundError:
+    if not own_socket(path):
         return None
-    if not stat.S_ISSOCK(info.st_mode) or info.st_uid != os.getuid():
-        raise Refused(f"{path}: not a socket of yours; move it away")
     sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     sock.settimeout(HELLO_TIMEOUT)
     try:

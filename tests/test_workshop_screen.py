@@ -3,6 +3,8 @@ and a check that runs off the UI thread and turns the exercise's mark into ✓."
 
 from __future__ import annotations
 
+import threading
+
 import pytest
 from test_app_support import settle
 
@@ -10,6 +12,7 @@ from palace.app import PalaceApp
 from palace.content import load_palace
 from palace.screens.workshop import WorkshopScreen
 from palace.workshop.files import ensure_file, write_file
+from palace.workshop import runner
 from palace.workshop.model import load_exercises
 from palace.workshop.source import reference_code
 
@@ -47,9 +50,20 @@ async def test_e_on_the_map_opens_the_list_and_h_gives_hints_one_at_a_time(size)
 
 
 @pytest.mark.slow
-async def test_a_check_runs_in_a_worker_and_marks_a_pass():
+async def test_a_check_runs_in_a_worker_and_marks_a_pass(monkeypatch):
     exercise = next(e for e in load_exercises() if e.id == "ss-exponential")
     write_file(ensure_file(exercise), reference_code(exercise))
+    # The real check, held at its start until the test has seen the UI carry on without it (a
+    # warm check server answers in milliseconds, so without the hold the check could be over
+    # before the first assertion).
+    real_check, release, threads = runner.run_check, threading.Event(), []
+
+    def held_check(*args, **kwargs):
+        threads.append(threading.current_thread())
+        assert release.wait(30), "the test never released the check"
+        return real_check(*args, **kwargs)
+
+    monkeypatch.setattr(runner, "run_check", held_check)
     app = PalaceApp(load_palace())
     async with app.run_test(size=(100, 32)) as pilot:
         app.push_screen(WorkshopScreen(card_id=exercise.card))
@@ -59,8 +73,13 @@ async def test_a_check_runs_in_a_worker_and_marks_a_pass():
         screen.query_one("#ws-list").highlighted = index
         await pilot.pause()
         await pilot.press("c")
-        assert screen.running  # the UI goes on while the child runs
+        await pilot.pause()
+        assert screen.running  # the UI goes on while the check waits
+        assert "checking ss-exponential" in str(screen.query_one("#ws-output").content)
+        await pilot.press("c")  # a second check is not started beside the first
+        release.set()
         await settle(app, pilot)
+        assert len(threads) == 1 and threads[0] is not threading.main_thread()
         assert not screen.running
         assert "passed" in str(screen.query_one("#ws-output").content)
         assert option_texts(screen)[index] == "✓ ss-exponential"

@@ -166,8 +166,14 @@ async def test_a_letter_that_is_not_an_option_is_asked_again(palace_home):
         await pilot.press("e", "enter")  # three options: a–c
         assert screen.phase == "asking" and "not one of the options" in _text(screen, "#result")
         assert not screen.query_one("#rating").display
-        assert screen.query_one("#answer").value == ""  # ready for the real answer
-        await pilot.press(_letter_of(screen, "the last"), "enter")
+        answer = screen.query_one("#answer")  # kept and selected: typing replaces it
+        assert answer.value == "e" and answer.selected_text == "e" and answer.has_focus
+        await pilot.press("end")  # an arrow key keeps it, to be edited
+        assert answer.value == "e" and answer.selected_text == ""
+        await pilot.press("backspace")
+        await pilot.press(_letter_of(screen, "the last"))
+        assert answer.value == _letter_of(screen, "the last")
+        await pilot.press("enter")
         assert screen.phase == "graded" and "right" in _text(screen, "#result")
         await pilot.press("enter")
         await _ready(pilot)

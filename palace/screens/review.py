@@ -289,8 +289,8 @@ class ReviewScreen(Screen):
         except AskAgain as exc:  # not an answer (a letter that is no option): ask again
             self.query_one("#result", Static).update(Text(f"? {exc}", style="bold yellow"))
             answer = self.query_one("#answer", Input)
-            answer.value = ""  # the message quotes it; the box is ready for the real answer
-            answer.focus()
+            answer.focus()  # the answer stays, all of it selected: typing replaces it (a letter
+            answer.select_all()  # that is no option), an arrow key keeps it to make it precise
             return
         self._show_graded(grade)
 

@@ -69,6 +69,10 @@ def context(prompt_id: str) -> dict:
         from palace.live_code import compute_prediction
 
         return {"expected_value": compute_prediction(prompt)}
+    if prompt.kind == "cloze":  # the live source, read once, as the review screen's prepare does
+        from palace.review.kinds.cloze import grade_context
+
+        return grade_context(prompt)
     return {}
 
 

@@ -90,6 +90,8 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
         starts = [i for i, text in enumerate(bare) if text.startswith(typed_bare)]
     if len(starts) == 1:
         return chosen(starts[0])
+    if len(starts) > 1 and len(whole := _whole_phrase(typed_text, [options[i] for i in starts])) == 1:
+        return chosen(starts[whole[0]])  # 'after update k' ends a phrase of one, not 'k − 1'
     if len(starts) > 1:
         raise AskAgain(f"'{typed[:30]}' starts {len(starts)} options: type more, or {letters}")
     slips = [i for i, text in enumerate(texts) if spelling_slip(typed_text, text)]
@@ -103,11 +105,32 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
         return chosen(slips[0])
     if (index := option_by_key(typed, accept, len(options))) is not None:
         return chosen(index)  # a phrase the prompt's `accept` gives for one option
+    swapped = Grade("wrong", shown, "the words of an option, paired the other way round")
     if (index := _option_by_words(typed, options)) is not None:
-        return chosen(index)
+        return swapped if choice_words.crossed(clean(given), options[index]) else chosen(index)
     if (index := option_by_meaning(clean(given), options)) is not None:
         return chosen(index)  # the learner's own words for one option (choice_words.py)
+    if choice_words.swapped_option(clean(given), options) is not None:
+        return swapped
     raise AskAgain(f"that names no option: type {letters} or the start of an option")
+
+
+_PHRASE_END = re.compile(r"[,;:.!?()—–]|\s[-–—]\s")  # not '−' or '-' in 'k − 1', 'Q-value'
+
+
+def _whole_phrase(typed_text: str, options: Sequence[str]) -> list[int]:
+    """The options (of those the answer starts) in which the answer is a whole phrase: it
+    stops where the option's text has a comma, a colon, a bracket or its end, not inside a
+    term ('the weights after update k' is the whole start of 'The weights after update k,
+    read while …', a cut-off 'The weights after update k − 1, …')."""
+    found = []
+    for i, option in enumerate(options):
+        text = _expanded(clean(option))
+        ends = [m.start() for m in _PHRASE_END.finditer(text)] + [len(text)]
+        heads = {normalise_text(text[:end]) for end in ends}
+        if typed_text in heads or _ARTICLE.sub("", typed_text) in {_ARTICLE.sub("", h) for h in heads}:
+            found.append(i)
+    return found
 
 
 _KEY = re.compile(r"^\s*([a-z])\s*:\s*(\S.*)$")

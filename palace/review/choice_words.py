@@ -18,6 +18,13 @@ that asserts a word the answer rules out (or rules out a word the answer asserts
 the one named. A negation word alone names nothing, nor does a bare two-word contrast ('past
 vs future': which is which?). When nothing clearly wins the caller asks
 again.
+
+British and American spellings are one word ('generalises', 'generalizes'); 'X is not
+supported' (or allowed, possible) rules X out as 'can't X' does; an answer that denies a
+difference ('no difference', 'they're the same' alone) is 'there is none'. Words are a bag, so
+one more check keeps their pairing: an answer whose clauses pair the words of two of the
+option's clauses the other way round ('an EWMA looks forward, the discount backward' for 'an
+EWMA weighs past values; γ weighs future rewards') names no option, and is wrong (`crossed`).
 """
 
 from __future__ import annotations
@@ -53,7 +60,7 @@ _SYNONYMS = {stem: group[0] for group in (
     ("min", "smallest", "lowest", "minimum", "least", "argmin"),
     ("network", "net"),
     ("next", "immedi"),
-    ("error", "except", "rais", "fail", "crash"),
+    ("error", "except", "rais", "fail", "crash", "throw"),
     ("repeat", "reproduc"),
     ("multipli", "x"),
     ("divid", "split"),
@@ -69,12 +76,25 @@ _SYNONYMS = {stem: group[0] for group in (
     ("mean", "averag"),
     ("root", "sqrt"),
     ("final", "last"),
+    ("onli", "mere", "sole"),
+    ("past", "backward", "previous", "earlier"),
+    ("futur", "forward", "ahead", "later"),
+    ("gamma", "discount"),
     ("all", "everyth"),
     ("plot", "visualis", "visual", "display"),
 ) for stem in group}
 # Phrases of the same lexicon that are not one word each ('moving average' is no motion).
 _PHRASES = ((re.compile(r"\bmoving\s+average"), "running average"),
-            (re.compile(r"\btoo\s+many\b"), " huge "),
+            (re.compile(r"\b(?:way\s+|far\s+)?too\s+many\b"), " huge "),
+            (re.compile(r"\bforward\s+pass(?:es)?\b"), " network "),  # no 'forward' in time
+            # the usual word for an agent that values only the next reward
+            (re.compile(r"\bshort[\s-]*sighted\b|\bmyopic\b"), " only next "),
+            # 'just the next reward' is 'only'; 'just before' is 'right before'
+            (re.compile(r"\bjust\b(?!\s+(?:before|after|as|like|when|under|over|below|above)\b)"),
+             " only "),
+            # an answer that denies the difference asked for says there is none
+            (re.compile(r"\b(?:no|not\s+any|nothing)\s+(?:real\s+)?differen\w*|"
+                        r"\bnot\s+(?:any\s+)?different\b"), " nothing "),
             (re.compile(r"\bwhich\s+way\b"), " direction "),
             (re.compile(r"\b(?:de|un)correlat\w*"), " break correlation "),
             (re.compile(r"\b(?:run|running|ran|go|going|went)\s+(?:round\s+)?after\b"),
@@ -98,6 +118,26 @@ _PURPOSE = re.compile(r"^\W*(?:so\b|to\b|in\s+order\b|lest\b|otherwise\b|or\s+el
                       re.IGNORECASE)
 _COUNTERFACTUAL = re.compile(r"\b(?:would|could)\b")
 _BARE_CONTRAST = re.compile(r"^\W*\w+\W+(?:vs\.?|versus|or|and)\W+\w+\W*$", re.IGNORECASE)
+
+
+# British and American spellings are one word ('generalises' is 'generalizes', 'behaviour'
+# 'behavior'): Snowball strips -ize but not -ise. Both sides get the same change, so a word it
+# over-reaches ('exercise') is still the same word on both.
+_ISE = re.compile(r"(?<=[a-z]{3})(?:is|ys)(?=e|es|ed|ing|er|ers|ation|ations\b)")
+_OUR = re.compile(r"(?<=[a-z]{3})our(?=s?\b|ed\b|ing\b|able\b)")
+
+
+def _american(text: str) -> str:
+    text = _ISE.sub(lambda m: m.group(0)[0] + "z", text)
+    return _OUR.sub("or", text)
+
+
+# 'subtraction with a bool tensor is not supported' says what 'you can't subtract a bool
+# tensor' says: the negation is of the clause before it, so it goes in front of that clause.
+_NOT_SUPPORTED = re.compile(r"(?:(?<=[,;:.(])|^)([^,;:.()]*?)\s+(?:is|are)\s+(?:not|never)\s+"
+                            r"(?:supported|allowed|permitted|possible|valid)\b([^,;:.()]*)")
+_SAME_ALONE = re.compile(r"^\W*(?:(?:they|the\s+two|both)\s*(?:'re|are)\s+)?(?:just\s+)?"
+                         r"(?:(?:the\s+)?same|identical|equivalent|equal)(?:\s+thing)?\W*$")
 
 
 @dataclass(frozen=True)
@@ -126,6 +166,10 @@ def words(text: str) -> Words:
     for letter, name in _GREEK.items():
         text = text.replace(letter, name)
     text = re.sub(r"\bin[\s-]+place\b", "inplace", text)
+    text = _american(text)
+    text = _NOT_SUPPORTED.sub(r"not \1 \2", text)
+    if _SAME_ALONE.match(text):
+        text = " nothing "  # 'they're the same', said alone: no difference
     for pattern, replacement in _PHRASES:
         text = pattern.sub(replacement, text)
     text = re.sub(r"\b(?:rather\s+than|instead\s+of)\b", " not ", text)
@@ -192,6 +236,20 @@ def _asserted_of_others(typed: str, option: str) -> frozenset[str]:
 
 def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
     """The index of the one option the answer's own words clearly name, else None."""
+    best = _best_by_words(typed, options)
+    return None if best is None or crossed(typed, options[best]) else best
+
+
+def swapped_option(typed: str, options: Sequence[str]) -> int | None:
+    """The option whose words the answer says paired the other way round ('an EWMA looks
+    forward, the discount backward' for 'an EWMA weighs past values; γ weighs future
+    rewards'): a different claim from that option's, so the answer is wrong; else None."""
+    best = _best_by_words(typed, options)
+    return best if best is not None and crossed(typed, options[best]) else None
+
+
+def _best_by_words(typed: str, options: Sequence[str]) -> int | None:
+    """The option the answer's words weigh most for, by the rules above (pairing aside)."""
     answer = words(typed)
     evidence = answer.positive - {"not"}
     if not (evidence or answer.negated) or len(options) < 2:
@@ -245,3 +303,27 @@ def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
     if rivals and rivals >= unique[best]:
         return None  # the answer has as many words only another option has: ask again
     return best
+
+
+_PARTS = re.compile(r"[;,.]|\b(?:but|while|whereas|and)\b", re.IGNORECASE)
+
+
+def crossed(typed: str, option: str) -> bool:
+    """Whether the answer pairs the words of the option's clauses the other way round: two of
+    its clauses each mix words that only one clause of the option has with words that only
+    another has, the same two clauses ('EWMA … future', 'γ … past' for 'an EWMA weighs past
+    values; γ weighs future rewards'). Words are a bag; this is what keeps their pairing. (A
+    clause that joins two of the option's, 'decorrelation', and one that joins two others is
+    a summary, not a swap.)"""
+    clauses = [words(part).all - {"not"} for part in _PARTS.split(option) if part.strip()]
+    if len(clauses) < 2:
+        return False
+    only = [c - frozenset().union(*(o for j, o in enumerate(clauses) if j != i))
+            for i, c in enumerate(clauses)]
+    spans = []
+    for part in _PARTS.split(clean(typed)):
+        said = words(part).all if part.strip() else frozenset()
+        span = frozenset(i for i, mine in enumerate(only) if said & mine)
+        if len(span) >= 2:
+            spans.append(span)
+    return len(spans) > len(set(spans))

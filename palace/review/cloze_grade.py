@@ -7,9 +7,10 @@ import re
 from collections.abc import Sequence
 from functools import cache
 
-from palace.review.answers import char_diff, clean, spelling_slip
+from palace.review.answers import LONG_WORD, char_diff, clean, spelling_slip
 from palace.review.code_context import reads_differently, real_names
-from palace.review.code_match import canonical, same_code
+from palace.review.code_match import canonical, canonical_pair, same_code
+from palace.review.code_rewrites import rewrite
 from palace.review.verdicts import TRAP_NOTE, AskAgain, Grade
 
 
@@ -82,6 +83,94 @@ def _another_real_name(text: str, fragment: str) -> bool:
     return bool(mine - theirs) and bool(theirs - mine)
 
 
+def _keyword_said_by_value(text: str, fragment: str) -> str | None:
+    """The keyword of a fragment that is one keyword argument (`replace=False`), when the
+    answer is its value alone (`False`): right in meaning, not as the code reads; else None."""
+    try:
+        call = ast.parse(f"f({fragment.strip()})", mode="eval").body
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return None
+    if not isinstance(call, ast.Call) or call.args or len(call.keywords) != 1 or \
+            call.keywords[0].arg is None:
+        return None
+    value = ast.get_source_segment(f"f({fragment.strip()})", call.keywords[0].value) or ""
+    return call.keywords[0].arg if value and same_code(text, value) else None
+
+
+@cache
+def _name_values(source: str) -> dict[str, object]:
+    """The numbers the source itself gives its names: a parameter's default
+    (`input_size: int = 4`) or a plain `NAME = 4`."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return {}
+    values: dict[str, object] = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.arguments):
+            positional = [*node.posonlyargs, *node.args]
+            pairs = [*zip(positional[len(positional) - len(node.defaults):], node.defaults,
+                          strict=True), *zip(node.kwonlyargs, node.kw_defaults, strict=True)]
+            for arg, default in pairs:
+                if isinstance(default, ast.Constant):
+                    values[arg.arg] = default.value
+        elif isinstance(node, ast.Assign) and len(node.targets) == 1 and \
+                isinstance(node.targets[0], ast.Name) and isinstance(node.value, ast.Constant):
+            values[node.targets[0].id] = node.value.value
+    return {name: value for name, value in values.items()
+            if type(value) in (int, float)}
+
+
+def _number_for_a_name(text: str, expected: str, rank: int | None,
+                       aliases: Sequence[tuple[str, str]], source: str) -> bool:
+    """The answer is the expected code with a number where the code has a name, the number
+    the source gives that name (`nn.Conv2d(4, 32, …)` for `nn.Conv2d(input_size, 32, …)`
+    after `input_size: int = 4`): its value, but the code reads the name; everything else
+    the same. Another number (`> 0` for `> self.delta`) is another idea: not asked."""
+    pair = canonical_pair(text, expected, rank=rank, aliases=aliases)
+    values = _name_values(source)
+    if pair is None or not values:
+        return False
+    found = [False]
+
+    def match(given: object, wanted: object) -> bool:
+        if given == wanted:
+            return True
+        if isinstance(given, tuple) and given[:1] == ("num",) and isinstance(wanted, tuple) \
+                and wanted[:1] == ("name",) and wanted[1] in values and \
+                values[wanted[1]] == given[1]:
+            found[0] = True
+            return True
+        return isinstance(given, tuple) and isinstance(wanted, tuple) and \
+            len(given) == len(wanted) and all(map(match, given, wanted))
+
+    return match(*pair) and found[0]
+
+
+def _case_slip(text: str, right: Sequence[str]) -> str | None:
+    """The right code the answer spells with another case in one long name of a library's
+    (`optim.RMSProp` for `optim.RMSprop`): the same name to a reader, when the typed
+    spelling names nothing real itself; else None. A short name or one that is another
+    real object (`torch.Tensor` for `torch.tensor`) stays as it is."""
+    typed = _code(text)
+    for other in right:
+        code = _code(other)
+        if typed == code or typed.casefold() != code.casefold():
+            continue
+        typed_words, code_words = re.findall(r"\w+", typed), re.findall(r"\w+", code)
+        differ = [(t, c) for t, c in zip(typed_words, code_words, strict=False) if t != c]
+        if len(typed_words) != len(code_words) or len(differ) != 1 or \
+                len(differ[0][1]) < LONG_WORD:
+            continue
+        try:
+            named = real_names(rewrite(ast.parse(code.lstrip("."))))
+            if real_names(rewrite(ast.parse(typed.lstrip(".")))) < named:
+                return other  # the typed spelling names less: nothing real of its own
+        except (SyntaxError, ValueError, RecursionError, MemoryError):
+            continue
+    return None
+
+
 def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
                 accept: Sequence[str] = (), around: Sequence[str] = (),
                 aliases: Sequence[tuple[str, str]] = (), rank: int | None = None,
@@ -119,6 +208,12 @@ def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
         return Grade("wrong", fragment, TRAP_NOTE)
     if (field := _field_name(fragment)) is not None and typed == field:
         return Grade("right", fragment, "the field, by its name", 1.0)
+    if (name := _keyword_said_by_value(text, fragment)) is not None:
+        raise AskAgain(f"the value is right: type the whole argument, {name}=…")
+    if any(_number_for_a_name(text, other, rank, aliases, source) for other in (fragment, *accept)):
+        raise AskAgain("the code names that number: type the name it uses there")
+    if (spelled := _case_slip(text, (fragment, *accept))) is not None:
+        return Grade("right", fragment, f"spelled {spelled}", 1.0, char_diff(typed, _code(spelled)))
     if _another_real_name(text, fragment):
         return Grade("wrong", fragment, "that names another real function or class")
     if typed.casefold() == expected.casefold():

@@ -24,6 +24,7 @@ fragment on its own but reads differently in its place (`1.0 - done.float()` for
 from __future__ import annotations
 
 import ast
+import copy
 import inspect
 import re
 from collections.abc import Iterable, Mapping
@@ -102,15 +103,33 @@ def qualify(tree: ast.Module, other: ast.Module) -> ast.Module:
 class _Alias(ast.NodeTransformer):
     def __init__(self, aliases: Mapping[str, ast.expr]) -> None:
         self.aliases = aliases
+        self.depth = 0
+
+    def _read(self, key: str, node: ast.AST) -> ast.AST:
+        if self.depth > 4:  # an alias of an alias, and no further
+            return node
+        self.depth += 1
+        try:
+            return self.visit(copy.deepcopy(self.aliases[key]))
+        finally:
+            self.depth -= 1
 
     def visit_Name(self, node: ast.Name) -> ast.AST:
         if isinstance(node.ctx, ast.Load) and node.id in self.aliases:
-            return self.aliases[node.id]
+            return self._read(node.id, node)
         return node
+
+    def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
+        path = dotted(node)
+        if isinstance(node.ctx, ast.Load) and path is not None and len(path) > 1 and \
+                (key := ".".join(path)) in self.aliases:
+            return self._read(key, node)
+        return self.generic_visit(node)
 
 
 def unalias(tree: ast.Module, aliases: Iterable[tuple[str, str]]) -> ast.Module:
-    """`tree` with each local alias read (`pos` is `self.pos`), in place."""
+    """`tree` with each local alias read (`pos` is `self.pos`, `self.relu1` is F.relu), in
+    place."""
     parsed = {}
     for name, value in aliases:
         try:
@@ -171,6 +190,61 @@ def source_aliases(source: str, fragment: str) -> tuple[tuple[str, str], ...]:
     return ()
 
 
+@cache
+def self_attributes(source: str) -> tuple[tuple[str, str], ...]:
+    """`(name, 'self.name')` for each attribute of `self` the source reads whose name is no
+    bare name of the source (no local, parameter, import or global): a learner who types
+    `optimizer.step()` for `self.optimizer.step()` left out `self.`, nothing else."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return ()
+    bare: set[str] = set()
+    attributes: dict[str, None] = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            bare.add(node.id)
+        elif isinstance(node, ast.arg):
+            bare.add(node.arg)
+        elif isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            bare.add(node.name)
+        elif isinstance(node, ast.alias):
+            bare.add((node.asname or node.name).split(".")[0])
+        elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and \
+                node.value.id == "self":
+            attributes[node.attr] = None
+    return tuple((name, f"self.{name}") for name in attributes
+                 if name not in bare and name not in _ROOTS)
+
+
+@cache
+def module_functions(class_source: str) -> tuple[tuple[str, str], ...]:
+    """`('self.relu1', 'torch.nn.functional.relu')` for each `self.relu1 = nn.ReLU()` of the
+    class's source (an activation module built with no arguments but `inplace`): calling it
+    is calling that function (code_rewrites.activation). The cloze reads that function, typed,
+    as the one module of it that its fragment calls (kinds/cloze.py)."""
+    from palace.review.code_rewrites import activation
+
+    try:
+        tree = ast.parse(class_source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return ()
+    found = []
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Assign) and len(node.targets) == 1 and
+                isinstance(node.value, ast.Call) and not node.value.args and
+                all(k.arg == "inplace" for k in node.value.keywords)):
+            continue
+        target, path = dotted(node.targets[0]), dotted(node.value.func)
+        if target is None or len(target) != 2 or target[0] != "self" or path is None:
+            continue
+        cls = _resolve(path) if path[0] in _ROOTS else None
+        name = path[-1].lower()
+        if isinstance(cls, type) and cls is _resolve(("nn", path[-1])) and activation(name):
+            found.append((".".join(target), f"torch.nn.functional.{name}"))
+    return tuple(found)
+
+
 def real_names(tree: ast.AST) -> frozenset[tuple]:
     """The identities of the fixed modules' objects a tree names (`nn.Linear`)."""
     found = set()
@@ -193,17 +267,38 @@ def reads_differently(source: str, fragment: str, typed: str) -> bool:
         ast.parse(typed, mode="eval")  # a statement typed for an expression is compared as
     except (SyntaxError, ValueError, RecursionError, MemoryError):  # code, not read in place
         return False
-    try:
-        before = ast.parse(source)
-        after = ast.parse(source.replace(fragment, typed, 1))
-    except (SyntaxError, ValueError, RecursionError, MemoryError):
+    before, after = _expressions(source), _expressions(source.replace(fragment, typed, 1))
+    if before is None or after is None:
         return False
 
-    def whole(tree: ast.AST, text: str, code: str) -> bool:
+    def whole(expressions: frozenset[str], code: str) -> bool:
         want = _squeeze(re.sub(r"^\((.*)\)$", r"\1", _squeeze(code)))
-        return any(isinstance(node, ast.expr) and _squeeze(
-            ast.get_source_segment(text, node) or "") in (want, _squeeze(code))
-            for node in ast.walk(tree))
+        return want in expressions or _squeeze(code) in expressions
 
-    return whole(before, source, fragment) and not whole(after, source.replace(
-        fragment, typed, 1), typed)
+    return whole(before, fragment) and not whole(after, typed)
+
+
+@cache
+def _expressions(text: str) -> frozenset[str] | None:
+    """The text of every expression of the code, whitespace squeezed; None if it does not
+    parse. (ast.get_source_segment splits the whole text again for each node: the line
+    offsets are found once here instead.)"""
+    try:
+        tree = ast.parse(text)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return None
+    lines = text.splitlines(keepends=True)
+    starts = [0]
+    for line in lines:
+        starts.append(starts[-1] + len(line))
+    encoded = [line.encode() for line in lines]
+
+    def offset(line: int, column: int) -> int:  # ast columns count UTF-8 bytes
+        return starts[line - 1] + len(encoded[line - 1][:column].decode(errors="replace"))
+
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.expr) and getattr(node, "end_lineno", None) is not None:
+            found.add(_squeeze(text[offset(node.lineno, node.col_offset):
+                                    offset(node.end_lineno, node.end_col_offset)]))
+    return frozenset(found)

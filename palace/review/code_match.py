@@ -10,7 +10,8 @@ canonical tree, where what does not change the value is normalised away:
 - the order of the operands of `+`/`-` chains, `*` chains, `==`/`!=`/`is`, `a > b` vs
   `b < a`, and the arguments of the builtin `max`/`min` of two values;
 - names that reach the same object (`torch.float` is `torch.float32`, `torch.nn.Conv2d` is
-  `nn.Conv2d`), `Optional[X]` and `X | None` in an annotation, a tuple shape `(n,)` or `n`
+  `nn.Conv2d`, a documented torch alias `torch.concat` is `torch.cat`), a size parameter
+  typed `int | tuple[int, int]` given as `(8, 8)` or `8`, a string annotation `"bool"`, `Optional[X]` and `X | None` in an annotation, a tuple shape `(n,)` or `n`
   where torch takes either (`torch.zeros(*size)`), redundant parentheses, quote style, a
   whole float `255.0` as `255`, a leading `return` the learner left out.
 
@@ -188,6 +189,12 @@ class _Canon:
     def _annotate(self, node: ast.AST | None) -> Any:
         if node is None:
             return None
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and \
+                len(node.value) <= MAX_CODE_CHARS:
+            try:  # done: "bool" is done: bool (a forward reference, PEP 563's string form)
+                node = ast.parse(node.value.strip(), mode="eval").body
+            except (SyntaxError, ValueError, RecursionError, MemoryError):
+                pass
         self.annotation += 1
         try:
             return self(node)
@@ -252,14 +259,15 @@ class _Canon:
         they do not fit this signature."""
         if any(k.arg is None for k in node.keywords):
             return None  # **kwargs: not bindable
-        names = [name for name, _, _ in signature]
-        kinds = {name: kind for name, kind, _ in signature}
-        defaults = {name: default for name, _, default in signature}
-        positional = [name for name, kind, _ in signature
+        names = [name for name, *_ in signature]
+        kinds = {name: kind for name, kind, *_ in signature}
+        defaults = {name: default for name, _, default, _ in signature}
+        repeats = {name: n for name, *_, n in signature}
+        positional = [name for name, kind, *_ in signature
                       if kind in (_PARAM.POSITIONAL_ONLY, _PARAM.POSITIONAL_OR_KEYWORD)]
-        varargs = next((name for name, kind, _ in signature if kind == _PARAM.VAR_POSITIONAL),
+        varargs = next((name for name, kind, *_ in signature if kind == _PARAM.VAR_POSITIONAL),
                        None)
-        varkw = next((name for name, kind, _ in signature if kind == _PARAM.VAR_KEYWORD), None)
+        varkw = next((name for name, kind, *_ in signature if kind == _PARAM.VAR_KEYWORD), None)
         bound: dict[str, Any] = {}
         extra: list[ast.AST] = []
         args = list(node.args)
@@ -302,12 +310,20 @@ class _Canon:
                 continue
             if name not in bound:
                 continue
-            value = self._dim(name, self(bound[name]))
+            value = self._dim(name, self(self._one_size(bound[name], repeats[name])))
             if defaults.get(name) is not None and value == self(defaults[name]):
                 continue  # the default said out loud is the same call
             out.append((name, value))
         out.extend(sorted(((name, self(v)) for name, v in keywords.items()), key=_key))
         return tuple(out)
+
+    @staticmethod
+    def _one_size(node: ast.AST, repeats: int) -> ast.AST:
+        """`(8, 8)` for a parameter that takes `int | tuple[int, int]` is `8`."""
+        if repeats and isinstance(node, ast.Tuple) and len(node.elts) == repeats and \
+                len({ast.dump(e) for e in node.elts}) == 1:
+            return node.elts[0]
+        return node
 
     # -- statements
     def _Expr(self, node: ast.Expr) -> Any:
@@ -348,13 +364,10 @@ def canonical(text: str, rank: int | None = None) -> Any:
         return None
 
 
-def same_code(given: str, expected: str, *, rank: int | None = None,
-              aliases: Sequence[tuple[str, str]] = ()) -> bool | None:
-    """Whether two pieces of code are the same by their canonical trees; None when one of
-    them does not parse (the caller compares the text). A bare expression where `return
-    expression` was expected is the same: the learner left out the keyword, not the idea.
-    Each side is read with the other's module prefixes and the source's local `aliases`
-    (code_context.py); `rank` is the rank of the tensors the code's dims count."""
+def canonical_pair(given: str, expected: str, *, rank: int | None = None,
+                   aliases: Sequence[tuple[str, str]] = ()) -> tuple[Any, Any] | None:
+    """The canonical trees of both sides, each read with the other's module prefixes and the
+    source's aliases; None when one of them does not parse."""
     trees = _parse(given), _parse(expected)
     if trees[0] is None or trees[1] is None:
         return None
@@ -362,9 +375,22 @@ def same_code(given: str, expected: str, *, rank: int | None = None,
         left_tree, right_tree = rewrite(trees[0]), rewrite(trees[1])
         left_tree = unalias(qualify(left_tree, right_tree), aliases)
         right_tree = unalias(qualify(right_tree, left_tree), aliases)
-        left, right = _Canon(rank)(left_tree.body), _Canon(rank)(right_tree.body)
+        return _Canon(rank)(left_tree.body), _Canon(rank)(right_tree.body)
     except RecursionError:
         return None
+
+
+def same_code(given: str, expected: str, *, rank: int | None = None,
+              aliases: Sequence[tuple[str, str]] = ()) -> bool | None:
+    """Whether two pieces of code are the same by their canonical trees; None when one of
+    them does not parse (the caller compares the text). A bare expression where `return
+    expression` was expected is the same: the learner left out the keyword, not the idea.
+    Each side is read with the other's module prefixes and the source's local `aliases`
+    (code_context.py); `rank` is the rank of the tensors the code's dims count."""
+    pair = canonical_pair(given, expected, rank=rank, aliases=aliases)
+    if pair is None:
+        return None
+    left, right = pair
     if left == right:
         return True
     if len(right) == 1 and len(left) == 1 and right[0][0] == "Return" and \

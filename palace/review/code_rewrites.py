@@ -15,6 +15,10 @@ each has a trap beside it that stays different (tests/answer_corpus/forms.toml):
 - `p.requires_grad = v` is `p.requires_grad_(v)`;
 - `float(x)` as an operand of a comparison is `x` (a number compares the same as a float;
   `int(x)` truncates, so it stays itself);
+- an activation said three ways is one: `torch.relu(x)`, `F.relu(x)` and `nn.ReLU()(x)` are
+  `torch.nn.functional.relu(x)`, for each function of torch.nn.functional that takes its input
+  and at most `inplace` (relu, sigmoid, tanh, selu, …; not elu with its alpha, not softmax
+  with its dim);
 - a bare class name of torch.nn or torch.optim (`LazyLinear`, `RMSprop`) is `nn.LazyLinear`,
   `optim.RMSprop`, as after `from torch.nn import LazyLinear`.
 
@@ -34,6 +38,8 @@ from __future__ import annotations
 
 import ast
 import copy
+import inspect
+from functools import cache
 
 from palace.review.code_signatures import _identity, _resolve
 
@@ -71,10 +77,62 @@ def _reduce_dim(node: ast.Call) -> ast.expr | None:
     return None
 
 
+@cache
+def activation(name: str) -> bool:
+    """Whether F.name is an activation that takes its input and at most `inplace`, and is
+    the same function of one tensor as torch.name (where torch has one)."""
+    found = _resolve(("F", name))
+    if not inspect.isfunction(found):
+        return False
+    try:
+        params = list(inspect.signature(found).parameters.values())
+    except (TypeError, ValueError):
+        return False
+    return bool(params) and params[0].default is inspect.Parameter.empty and all(
+        p.name == "inplace" and p.default is False for p in params[1:])
+
+
+def _path(node: ast.AST) -> tuple[str, ...] | None:
+    parts: list[str] = []
+    while isinstance(node, ast.Attribute):
+        parts.append(node.attr)
+        node = node.value
+    return (node.id, *reversed(parts)) if isinstance(node, ast.Name) else None
+
+
+def _functional(func: ast.AST) -> str | None:
+    """'relu' for torch.relu, F.relu, torch.nn.functional.relu and nn.ReLU() (no arguments
+    but inplace=): the activation this callee is; None for anything else."""
+    if isinstance(func, ast.Call) and not func.args and all(
+            k.arg == "inplace" for k in func.keywords):
+        path = _path(func.func)
+        if path and isinstance(_resolve(path), type) and _identity(_resolve(path)) == \
+                _identity(_resolve(("nn", path[-1]))) and activation(path[-1].lower()):
+            return path[-1].lower()
+        return None
+    path = _path(func)
+    if not path or len(path) < 2 or not activation(path[-1]):
+        return None
+    found = _resolve(path)
+    if found is not None and found in (_resolve(("F", path[-1])), _resolve(("torch", path[-1]))):
+        return path[-1]
+    return None
+
+
+def _functional_call(name: str, args: list) -> ast.Call:
+    func = ast.Attribute(ast.Attribute(ast.Attribute(ast.Name("torch", ast.Load()), "nn",
+                                                     ast.Load()), "functional", ast.Load()),
+                         name, ast.Load())
+    return ast.Call(func, args, [])
+
+
 class _Rewrite(ast.NodeTransformer):
     def visit_Call(self, node: ast.Call) -> ast.AST:
         self.generic_visit(node)
         func = node.func
+        if len(node.args) == 1 and not isinstance(node.args[0], ast.Starred) and all(
+                k.arg == "inplace" for k in node.keywords) and (name := _functional(func)):
+            return _functional_call(name, node.args)
         if isinstance(func, ast.Name) and func.id == "range" and len(node.args) == 2 and \
                 not node.keywords and isinstance(node.args[0], ast.Constant) and \
                 node.args[0].value == 0 and type(node.args[0].value) is int:

@@ -14,6 +14,7 @@ import builtins
 import importlib
 import inspect
 import re
+import typing
 from functools import cache
 from typing import Any
 
@@ -59,8 +60,25 @@ def _resolve(path: tuple[str, ...]) -> Any:
     return obj
 
 
+# torch documents its aliases in the first lines of their docstrings: 'concat(tensors, dim=0,
+# *, out=None) -> Tensor\n\nAlias of :func:`torch.cat`.' (also concatenate, clip, absolute …).
+_ALIAS_DOC = re.compile(r"\s*[^\n]*\n\s*Alias (?:of|for) :func:`(torch(?:\.\w+)+)`")
+
+
+def _aliased(obj: Any) -> Any:
+    """The function a torch alias stands for (torch.concat is torch.cat), else obj itself."""
+    doc = getattr(obj, "__doc__", None) if inspect.isroutine(obj) else None
+    if isinstance(doc, str) and (m := _ALIAS_DOC.match(doc[:300])):
+        target = _resolve(tuple(m.group(1).split(".")))
+        if inspect.isroutine(target) and target is not obj:
+            return target
+    return obj
+
+
 def _identity(obj: Any) -> tuple | None:
-    """A canonical name for what two spellings may share: a module, class, routine or dtype."""
+    """A canonical name for what two spellings may share: a module, class, routine or dtype
+    (a documented torch alias has the identity of the function it stands for)."""
+    obj = _aliased(obj)
     if inspect.ismodule(obj):
         return ("module", obj.__name__)
     if type(obj).__name__ == "dtype" and type(obj).__module__ == "torch":
@@ -85,8 +103,22 @@ def _literal(value: Any) -> ast.AST | None:
     return None
 
 
-# A signature: ((name, kind, default AST or None), ...) with kind an inspect.Parameter kind.
-Signature = tuple[tuple[str, Any, Any], ...]
+# A signature: ((name, kind, default AST or None, repeats), ...) with kind an
+# inspect.Parameter kind; repeats is n for a parameter annotated `int | tuple[int, …n]`
+# (Conv2d's kernel_size: 8 is (8, 8)), else 0.
+Signature = tuple[tuple[str, Any, Any, int], ...]
+
+
+def _repeats(annotation: Any) -> int:
+    """n for `Union[int, tuple[int, int]]` (torch's _size_2_t), else 0."""
+    members = typing.get_args(annotation)
+    if int not in members:
+        return 0
+    for member in members:
+        if typing.get_origin(member) is tuple and (args := typing.get_args(member)) and \
+                len(args) >= 2 and all(arg is int for arg in args):
+            return len(args)
+    return 0
 
 
 def _from_inspect(obj: Any, method: bool) -> Signature | None:
@@ -98,7 +130,8 @@ def _from_inspect(obj: Any, method: bool) -> Signature | None:
     if method and params and params[0].name == "self":
         params = params[1:]
     return tuple((p.name, p.kind, None if p.default is _PARAM.empty else
-                  (_literal(p.default) or ast.Name("<default>", ast.Load()))) for p in params)
+                  (_literal(p.default) or ast.Name("<default>", ast.Load())),
+                  _repeats(p.annotation)) for p in params)
 
 
 def _from_doc(obj: Any, name: str) -> list[Signature]:
@@ -130,13 +163,13 @@ def _from_arguments(args: ast.arguments) -> Signature:
     for i, (arg, default) in enumerate(zip(positional, defaults, strict=True)):
         kind = _PARAM.POSITIONAL_ONLY if i < len(args.posonlyargs) else \
             _PARAM.POSITIONAL_OR_KEYWORD
-        out.append((arg.arg, kind, default))
+        out.append((arg.arg, kind, default, 0))
     if args.vararg:
-        out.append((args.vararg.arg, _PARAM.VAR_POSITIONAL, None))
+        out.append((args.vararg.arg, _PARAM.VAR_POSITIONAL, None, 0))
     for arg, default in zip(args.kwonlyargs, args.kw_defaults, strict=True):
-        out.append((arg.arg, _PARAM.KEYWORD_ONLY, default))
+        out.append((arg.arg, _PARAM.KEYWORD_ONLY, default, 0))
     if args.kwarg:
-        out.append((args.kwarg.arg, _PARAM.VAR_KEYWORD, None))
+        out.append((args.kwarg.arg, _PARAM.VAR_KEYWORD, None, 0))
     return tuple(out)
 
 

@@ -9,9 +9,10 @@ from palace.review.answers import char_diff, clean, normalise_text, spelling_sli
 from palace.review.numbers import digit_words, read_number
 from palace.review.verdicts import Grade
 
-# '32 (moon)', '95 (b, l)': a note in brackets after the number, with no digit in it;
-# "it's 84", 'the number is 84': words before it.
-_NOTE_TAIL = re.compile(r"^(.*?\S)\s*\([^()\d]*\)\s*\.?$")
+# '32 (moon)', '95 (b, l)', '84 (f = 8, r = 4)': a note in brackets after the number, with no
+# digit in it or with the number's own digits in order (its working); "it's 84", 'the number
+# is 84': words before it.
+_NOTE_TAIL = re.compile(r"^(.*?\S)\s*\(([^()]*)\)\s*\.?$")
 _SAID_BEFORE = re.compile(r"^(?:it\s*'?s|it\s+is|that\s*'?s|that\s+is|the\s+number\s+is|"
                           r"the\s+answer\s+is)\s+", re.IGNORECASE)
 
@@ -20,7 +21,8 @@ def _number_said(given: str) -> str:
     """The number part of a to_number answer: a bracketed note after it and 'it's' before it
     are not digits of the peg."""
     text = clean(given).replace("’", "'").strip()
-    if (m := _NOTE_TAIL.match(text)) is not None:
+    if (m := _NOTE_TAIL.match(text)) is not None and "".join(re.findall(r"\d", m.group(2))) in (
+            "", "".join(re.findall(r"\d", m.group(1)))):
         text = m.group(1)
     return _SAID_BEFORE.sub("", text)
 

@@ -18,16 +18,22 @@
   confusion itself. Recall and predict ask again only there: a text answer is judged by its
   words, and a vague one ('spinning in circles') is wrong, as a teacher marking a card would
   mark it; asking again would let every vague answer try twice.
+- **A figure less precise than the question asks** ('0.61' when the question asks for 3
+  decimals of 0.605) and **a share for a count** ('half' when the count is half of a number the
+  question gives) are asked again too: the question itself says what is missing (`imprecise`).
+  A share or a rounding that is not the answer's stays wrong.
 """
 
 from __future__ import annotations
 
+import decimal
 import math
 import re
 from collections.abc import Sequence
 
 from palace.review.answers import clean, key_words, normalise_text
 from palace.review.numbers import read_number
+from palace.review.verdicts import AskAgain, Grade
 
 _PREPOSITIONS = frozenset({"of", "to", "in", "on", "for", "over", "into", "onto", "across"})
 _ARTICLES = frozenset({"the", "a", "an"})
@@ -151,3 +157,53 @@ def rounded_hedge(given: str, answers: Sequence[str]) -> bool:
         if math.isclose(typed.value, rounded, rel_tol=1e-9) and typed.value != expected.value:
             return True
     return False
+
+
+def _rounded(value: float, places: int) -> float:
+    """Rounded as a person rounds the figure they see: 0.605 to 2 places is 0.61 (half up, on
+    its shortest decimal form; round() gives 0.6, the float being 0.6049999…)."""
+    try:
+        exact = decimal.Decimal(repr(float(value)))
+        return float(exact.quantize(decimal.Decimal(1).scaleb(-places), decimal.ROUND_HALF_UP))
+    except (decimal.InvalidOperation, ValueError, OverflowError):
+        return math.nan
+
+
+_PLACES = re.compile(r"\b(\d|one|two|three|four|five|six)\s+(?:decimals?|decimal\s+places|"
+                     r"d\.?\s?p\.?|places|digits\s+after\s+the\s+point)\b", re.IGNORECASE)
+_PLACE_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6}
+
+
+def imprecise(given: str, expected: Sequence[float], question: str) -> str | None:
+    """Why a wrong figure is to be asked again ('to 3 decimals, please'; 'half of 32 is how
+    many?'), or None: the figure is the expected one rounded to fewer decimals than the
+    question asks for (two decimals and two figures at least: '1' for 0.603, '0.4' for 0.366,
+    '3.0' for 2.98 (γ left out of 1 + 2.0) is a different answer, often the confusion itself),
+    or a share in words (no digit) of a number in the question that is the
+    expected count."""
+    text = clean(given)
+    typed = read_number(text)
+    if typed is None:
+        return None
+    if (m := _PLACES.search(question)) is not None and len(figures := _FIGURE.findall(text)) == 1:
+        places = int(_PLACE_WORDS.get(m.group(1).casefold(), m.group(1)))
+        typed_places = len(figures[0].partition(".")[2])
+        if 2 <= typed_places < places and _significant(figures[0]) >= 2 and any(
+                math.isclose(_rounded(value, typed_places), typed.value, abs_tol=1e-12)
+                for value in expected):
+            return f"to {places} decimals, please"
+    if not re.search(r"\d", text) and 0 < typed.value < 1:
+        for figure in re.findall(r"(?<![\w.])\d+(?:\.\d+)?(?![\w.])", question):
+            share = float(figure) * typed.value
+            if any(math.isclose(share, value, rel_tol=1e-9) for value in expected):
+                return f"{text[:20]} of {figure} is how many? Give the number"
+    return None
+
+
+def asked_again_if_imprecise(grade: Grade, given: str, values: Sequence[float],
+                             question: str) -> Grade:
+    """`grade`, unless it is a different number that the question says how to make precise
+    (`imprecise`): then AskAgain, with what to add."""
+    if grade.detail == "a different number" and (why := imprecise(given, values, question)):
+        raise AskAgain(why)
+    return grade

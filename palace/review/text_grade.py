@@ -26,6 +26,7 @@ from palace.review.answers import (
 from palace.review.numbers import Number, numbers_in, read_number
 from palace.review.text_forms import (
     answer_before_reason,
+    asked_again_if_imprecise,
     rounded_hedge,
     same_compound,
     without_spread,
@@ -270,7 +271,13 @@ def _alternate_parts(given: str, traps: Sequence[str] = ()) -> list[str]:
         parts.append(m.group(1))
     if (value := _equation_value(given)) is not None:
         parts.append(value)
+    if (m := _NAMED_FORMULA.match(given)) is not None:
+        parts.append(m.group(1))  # 'the targets y = r + γ max Q(s′, a′)': named, then written out
     return parts
+
+
+# A name in words, then its formula: the words are the answer, the formula restates them.
+_NAMED_FORMULA = re.compile(r"^([^=\d]*[^\W\d_]{3}[^=\d]*?)\s*=(?!=)\s*(?=.*[^\W\d_])(\S.*)$")
 
 
 # 'the reward r, no future term': the answer, then what it lacks
@@ -315,8 +322,10 @@ def grade_recall(answers: Sequence[str], given: str, *, traps: Sequence[str] = (
     shown = answers[0] if answers else ""
     if _labels_swapped(given, question):
         return Grade("wrong", shown, "the figures go in the question's order")
-    return _text_grade(_of_the_question(given, question), answers, shown, traps=traps,
-                       tolerance=tolerance, bare_percent=_asks_percent(answers, question))
+    grade = _text_grade(_of_the_question(given, question), answers, shown, traps=traps,
+                        tolerance=tolerance, bare_percent=_asks_percent(answers, question))
+    values = [n.value for a in answers if (n := read_number(clean(a))) is not None]
+    return asked_again_if_imprecise(grade, given, values, question)
 
 
 def _asks_percent(answers: Sequence[str], question: str) -> bool:
@@ -380,6 +389,7 @@ def grade_predict(expected: Any, given: str, *, traps: Sequence[str] = (),
         return Grade("right", shown, credit=1.0) if right else Grade("wrong", shown)
     shown = format_value(expected)
     if isinstance(expected, int | float):
-        return _text_grade(_of_the_question(given, question), [repr(expected)], shown,
-                           traps=traps, tolerance=tolerance)
+        return asked_again_if_imprecise(_text_grade(
+            _of_the_question(given, question), [repr(expected)], shown, traps=traps,
+            tolerance=tolerance), given, [float(expected)], question)
     return _text_grade(given, [shown], shown, traps=traps, tolerance=tolerance)

@@ -52,6 +52,11 @@ def main() -> int:
             from palace.live_code import compute_prediction
 
             context = {"expected_value": compute_prediction(prompt)}
+        elif prompt.kind == "cloze":  # the live source, read once per prompt as the screen does
+            from palace.review.kinds import cloze
+
+            if hasattr(cloze, "grade_context"):  # older graders read it for every answer
+                context = cloze.grade_context(prompt)
         for want in ("right", "wrong", "close", "ask"):
             for text in case[want]:
                 try:

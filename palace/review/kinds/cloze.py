@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
+from functools import cache
 from typing import TYPE_CHECKING, Any
 
 from palace.review.kinds import At, PromptKind
@@ -48,26 +50,24 @@ class Cloze(PromptKind):
         return [fragment] if isinstance(fragment, str) else []
 
     def prepare(self, prompt: Any, view: Any) -> None:
-        from palace.live_code import live_source
-
-        source = live_source(prompt.code)
-        view.lines = source.replace(prompt.fragment, BLANK, 1).splitlines()
+        context = grade_context(prompt)
+        view.grade_context.update(context)  # the source shown is the source graded
+        view.lines = context["source"].replace(prompt.fragment, BLANK, 1).splitlines()
 
     def focus_line(self, view: Any) -> int:
         return next((i for i, line in enumerate(view.lines) if BLANK in line), 0)
 
     def grade(self, prompt: Any, given: str, context: Mapping[str, Any]) -> Grade:
-        from palace.live_code import live_source
         from palace.review import graders
-        from palace.review.cloze_grade import code_around
-        from palace.review.code_context import source_aliases
 
         fragment = prompt.fragment or ""
-        try:
-            source = live_source(prompt.code)
-            around, aliases = code_around(source, fragment), source_aliases(source, fragment)
-        except Exception:  # noqa: BLE001 - a source that cannot be read: the fragment alone
-            source, around, aliases = "", (), ()
+        if context.get("source") is None:
+            try:
+                context = grade_context(prompt)
+            except Exception:  # noqa: BLE001 - a source that cannot be read: the fragment alone
+                context = {"source": "", "class_source": ""}
+        source = context["source"]
+        around, aliases = _around_and_aliases(source, context.get("class_source", ""), fragment)
         return graders.grade_cloze(fragment, given, traps=tuple(getattr(prompt, "traps", ()) or ()),
                                    accept=tuple(getattr(prompt, "accept", ()) or ()),
                                    around=around, aliases=aliases, source=source,
@@ -78,6 +78,44 @@ class Cloze(PromptKind):
 
     def code_focus(self, prompt: Any, ref: str) -> list[str]:
         return [prompt.fragment] if prompt.code == ref and prompt.fragment else []
+
+
+def grade_context(prompt: Any) -> dict[str, str]:
+    """The live source of the prompt's code, and of the class that holds it (where its
+    `self.relu1 = nn.ReLU()` is), read once per showing: `prepare` keeps them for `grade`."""
+    import inspect
+
+    from palace.live_code import live_source, resolve_ref
+
+    source = live_source(prompt.code)
+    class_source = ""
+    module, _, qualname = str(prompt.code).partition(":")
+    if "." in qualname:
+        owner = f"{module}:{qualname.rsplit('.', 1)[0]}"
+        try:
+            if inspect.isclass(resolve_ref(owner)):
+                class_source = live_source(owner)
+        except Exception:  # noqa: BLE001 - no owner class: the function's own source only
+            class_source = ""
+    return {"source": source, "class_source": class_source}
+
+
+@cache
+def _around_and_aliases(source: str, class_source: str, fragment: str) -> tuple[tuple, tuple]:
+    """What the grader reads from the source around the blank, by the source's own text (a
+    changed source is a new key): the code around it, and the names it may be typed by."""
+    from palace.review.cloze_grade import code_around
+    from palace.review.code_context import module_functions, self_attributes, source_aliases
+
+    # torch.relu(…) typed where the fragment calls its one ReLU module, self.relu1(…): that
+    # module (a fragment with two of them, or another module, is not read this way)
+    used = [(attribute, function) for attribute, function in module_functions(class_source)
+            if re.search(rf"(?<![\w.]){re.escape(attribute)}(?!\w)", fragment)]
+    functions = [function for _, function in used]
+    aliases = (*source_aliases(source, fragment), *self_attributes(source),
+               *((function, attribute) for attribute, function in used
+                 if functions.count(function) == 1))
+    return code_around(source, fragment), aliases
 
 
 KIND = Cloze()

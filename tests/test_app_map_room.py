@@ -73,6 +73,7 @@ def test_a_card_id_may_be_typed_with_underscores_and_unknown_text_is_left_for_th
         find_room("drawing__table")
 
 
+@pytest.mark.slow  # ~1 CPU-s of real Pong; the room-name parsing test above stays fast (and test_cli_demo runs demos)
 def test_palace_demo_runs_a_room_named_the_python_way(capsys):
     from palace.cli import main
 

@@ -16,6 +16,7 @@ def app(tmp_path) -> PalaceApp:
 
 
 
+@pytest.mark.slow  # Pilot: a second test of the map screen (test_app_navigation's stays fast); CI runs it
 async def test_missing_screens_give_a_notice_not_a_crash(app, monkeypatch):
     import palace.app as app_module
 
@@ -29,7 +30,7 @@ async def test_missing_screens_give_a_notice_not_a_crash(app, monkeypatch):
         assert sum("not built yet" in m for m in notices) == 4
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps the missing-screen and small-terminal notices)
+@pytest.mark.slow  # a Pilot app (CI runs it; the map's own test stays fast)
 async def test_review_key_opens_the_review_screen_with_the_right_scope(app, monkeypatch):
     """r on the map, room and card pushes ReviewScreen(scope=…) (a stand-in screen records it)."""
     import sys
@@ -59,7 +60,7 @@ async def test_review_key_opens_the_review_screen_with_the_right_scope(app, monk
         assert opened == [None, "drawing-compass", "drawing-compass.first"]
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps the missing-screen and small-terminal notices)
+@pytest.mark.slow  # a Pilot app (CI runs it; the map's own test stays fast)
 async def test_r_and_s_open_the_real_review_and_stats_screens(app):
     from palace.screens.review import ReviewScreen
     from palace.screens.stats import StatsScreen
@@ -76,7 +77,7 @@ async def test_r_and_s_open_the_real_review_and_stats_screens(app):
         await app.workers.wait_for_complete()
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps the missing-screen and small-terminal notices)
+@pytest.mark.slow  # a Pilot app (CI runs it; the map's own test stays fast)
 async def test_a_card_with_a_leech_prompt_invites_a_new_story(app):
     """Eight real lapses (through the real scheduler) on one prompt put a nudge on its card."""
     from datetime import timedelta
@@ -105,7 +106,7 @@ async def test_a_card_with_a_leech_prompt_invites_a_new_story(app):
         assert not app.screen.query("#leech-nudge")
 
 
-@pytest.mark.slow  # a Pilot app (the fast loop keeps the missing-screen and small-terminal notices)
+@pytest.mark.slow  # a Pilot app (CI runs it; the map's own test stays fast)
 async def test_the_map_recounts_progress_when_the_learner_comes_back(app):
     from palace.review import scheduler, store
 
@@ -122,6 +123,7 @@ async def test_the_map_recounts_progress_when_the_learner_comes_back(app):
         assert "new 1" in str(first.query_one(".progress").render())
 
 
+@pytest.mark.slow  # Pilot: a second test of the map screen (test_app_navigation's stays fast); CI runs it
 async def test_a_terminal_below_80x24_gets_a_one_line_notice(app):
     async with app.run_test(size=(60, 16), notifications=True) as pilot:
         await settle(app, pilot)

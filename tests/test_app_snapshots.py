@@ -25,6 +25,7 @@ async def _settle(pilot) -> None:
     await pilot.pause()
 
 
+@pytest.mark.slow  # Pilot: a second test of the map screen (the map's own test stays fast); CI runs it
 def test_map_snapshot(app, snap_compare):
     async def progress_shown(pilot) -> None:
         # the review progress arrives from a worker started after the first paint
@@ -40,12 +41,12 @@ def test_map_snapshot(app, snap_compare):
     assert snap_compare(app, terminal_size=(80, 24), run_before=progress_shown)
 
 
-@pytest.mark.slow  # a Pilot snapshot (the fast loop keeps the map's)
+@pytest.mark.slow  # a Pilot snapshot (CI runs all three)
 def test_room_snapshot(app, snap_compare):
     assert snap_compare(app, press=["3"], terminal_size=(80, 24), run_before=_settle)
 
 
-@pytest.mark.slow  # a Pilot snapshot (the fast loop keeps the map's)
+@pytest.mark.slow  # a Pilot snapshot (CI runs all three)
 def test_card_snapshot_with_live_code(app, snap_compare):
     async def open_card(pilot) -> None:
         from palace.widgets.code_view import CodeView

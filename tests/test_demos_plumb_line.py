@@ -50,6 +50,7 @@ def test_importing_is_cheap_and_a_pong_demo_prints_nothing():
 # ---------------------------------------------------------------- epsilon_greedy_counts
 
 
+@pytest.mark.slow  # ~1.2 CPU-s (1000 draws on real Pong states); the extremes test of the same demo stays fast
 def test_epsilon_greedy_default_splits_draws_and_greedy_picks_the_argmax():
     blocks = run("epsilon_greedy_counts")
     rows = {row[0]: row for row in table(blocks).rows}
@@ -134,6 +135,7 @@ def test_sampling_speed_small_buffer_and_bounds():
 # ---------------------------------------------------------------- binary_buffer
 
 
+@pytest.mark.slow  # ~0.7 CPU-s; the same demo's 50/50 batch at other values stays fast
 def test_binary_buffer_forces_half_a_batch_of_wins():
     blocks = run("binary_buffer")
     rows = {row[0]: row for row in table(blocks).rows}

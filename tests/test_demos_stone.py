@@ -44,7 +44,8 @@ def test_overlap_prediction_is_zero_differing_weights() -> None:
     assert overlap_weight_differences() == 0
 
 
-@pytest.mark.parametrize("params", [{}, {"batch_size": "3", "seed": "5"}])
+# the default batch costs ~1 CPU-s: slow (CI runs it); the same rows at batch 3 stay fast
+@pytest.mark.parametrize("params", [pytest.param({}, marks=pytest.mark.slow), {"batch_size": "3", "seed": "5"}])
 def test_bellman_target_rows_add_up(params: dict) -> None:
     from dqn.config import get_preset
 

@@ -152,6 +152,30 @@ def test_target_sync_in_steps():
     assert agent.step == 60
 
 
+def test_a_decaying_learning_rate_is_set_before_each_update():
+    """learning_rate falls linearly to learning_rate_end over learning_rate_decay_steps agent
+    steps and is then held; 0 steps keeps it constant (a small MLP: the fast loop's check; the
+    Nature-CNN test in test_dqn_overlap.py shows both loops set the same rates bit for bit)."""
+    from dqn.config import ConfigError
+    from dqn.schedules import linear_learning_rate
+
+    decay = {"learning_rate": "0.001", "learning_rate_end": "0.0001", "learning_rate_decay_steps": "40",
+             "train_frequency": "4"}
+    config, env, agent, buffer = cartpole(**decay)
+    rates = [(e.step, agent.optimizer.param_groups[0]["lr"]) for e in agent.train(env, buffer, steps=60)
+             if isinstance(e, StepEvent) and e.loss is not None]
+    env.close()
+    assert rates == [(step, linear_learning_rate(step, 1e-3, 1e-4, 40)) for step in range(16, 61, 4)]
+    assert rates[-1][1] == pytest.approx(1e-4) and rates[1][1] == pytest.approx(1e-3 - 0.5 * 9e-4)
+    config, env, constant, buffer = cartpole(**{**decay, "learning_rate_decay_steps": "0"})
+    for _ in constant.train(env, buffer, steps=60):
+        pass
+    env.close()
+    assert constant.optimizer.param_groups[0]["lr"] == 1e-3  # 0 steps: the rate never moves
+    with pytest.raises(ConfigError, match="learning_rate_end must be > 0"):
+        get_preset("cartpole").with_overrides({"learning_rate_decay_steps": "10"})
+
+
 def test_train_honours_learning_starts_and_train_frequency():
     config, env, agent, buffer = cartpole(learning_starts="20", train_frequency="4")
     events = [e for e in agent.train(env, buffer, steps=40) if isinstance(e, StepEvent)]

@@ -22,7 +22,9 @@ from dqn.training import new_session, resume_session
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
-@pytest.mark.parametrize("overlap", ["false", "true"])
+# ~0.85 CPU-s each (two real runs): the overlapped resume is slow (CI runs it); the one-thread
+# one stays fast, and test_dqn_overlap shows the overlapped loop is the one-thread loop exactly.
+@pytest.mark.parametrize("overlap", ["false", pytest.param("true", marks=pytest.mark.slow)])
 def test_a_resumed_run_draws_its_random_actions_from_the_stream_saved_in_last(tmp_path, overlap):
     config = get_preset("cartpole").with_overrides(
         {"episodes": "0", "total_steps": "300", "learning_starts": "100", "overlap": overlap})

@@ -217,6 +217,7 @@ def test_an_error_in_the_learner_thread_reaches_the_training_loop():
     env.close()
 
 
+@pytest.mark.slow  # three Nature-CNN runs on Pong, ~3-4 CPU-s (test_dqn_agent's CartPole decay check stays fast)
 def test_a_decaying_learning_rate_is_set_before_each_update_the_same_in_both_loops():
     """learning_rate falls linearly to learning_rate_end over learning_rate_decay_steps agent
     steps; each update uses the rate of its own step, overlapped or not, bit for bit."""

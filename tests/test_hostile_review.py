@@ -43,6 +43,7 @@ async def _answer_four(pilot) -> ReviewScreen:
     return screen
 
 
+@pytest.mark.slow  # Pilot: a second test of the review screen (the full review stays fast); CI runs it
 async def test_a_busy_database_queues_the_rating_and_retries_it(palace_home, monkeypatch):
     monkeypatch.setattr(store, "BUSY_TIMEOUT_MS", 200)
     monkeypatch.setattr(review_screen, "RETRY_S", 0.5)
@@ -65,7 +66,7 @@ async def test_a_busy_database_queues_the_rating_and_retries_it(palace_home, mon
     assert app.return_code == 0
 
 
-@pytest.mark.slow  # a Pilot review (the fast loop keeps the busy-database one)
+@pytest.mark.slow  # a Pilot review (CI runs it; test_review_screen's full review stays fast)
 async def test_a_read_only_database_shows_a_banner_and_saves_nothing(palace_home, monkeypatch):
     store.connect().close()
     monkeypatch.setattr(store, "connect", lambda *a, **k: store._connect_read_only(
@@ -82,7 +83,7 @@ async def test_a_read_only_database_shows_a_banner_and_saves_nothing(palace_home
     assert app.return_code == 0 and _reviews() == []
 
 
-@pytest.mark.slow  # a Pilot review (the fast loop keeps the busy-database one)
+@pytest.mark.slow  # a Pilot review (CI runs it; test_review_screen's full review stays fast)
 async def test_undo_after_the_prompt_was_rated_in_another_window(palace_home):
     app = ReviewApp(make_palace(), scope="table.hopscotch")
     async with app.run_test(size=(80, 24)) as pilot:
@@ -103,7 +104,7 @@ async def test_undo_after_the_prompt_was_rated_in_another_window(palace_home):
     assert [r[1] for r in _reviews()] == [3, 4]
 
 
-@pytest.mark.slow  # a Pilot review (the fast loop keeps the busy-database one)
+@pytest.mark.slow  # a Pilot review (CI runs it; test_review_screen's full review stays fast)
 async def test_bad_stored_settings_and_an_unschedulable_state_keep_the_screen(palace_home):
     conn = store.connect()
     conn.execute("INSERT INTO settings VALUES ('new_limit', 'abc'), ('desired_retention', 'x')")

@@ -21,8 +21,10 @@ def footer_key(screen, key: str):
     return (found[0], footer) if found else (None, footer)
 
 
-# 100x32 is a second Pilot app of the same walk: slow (CI runs it); 80x24 stays in the fast loop
-@pytest.mark.parametrize("size", [(80, 24), pytest.param((100, 32), marks=pytest.mark.slow)])
+# Pilot: a second test of the Workshop screen, on the real palace (~3.4-3.9 CPU-s at 80x24):
+# slow at both sizes (CI runs it); the fast loop keeps test_workshop_screen's e on the map.
+@pytest.mark.slow
+@pytest.mark.parametrize("size", [(80, 24), (100, 32)])
 async def test_t_on_a_card_opens_the_workshop_with_its_own_exercises(size):
     mine = [e.id for e in load_exercises() if e.card == CARD]
     assert len(mine) >= 2
@@ -58,7 +60,7 @@ async def test_t_on_a_card_opens_the_workshop_with_its_own_exercises(size):
         assert isinstance(app.screen, CardScreen) and app.screen.card_id == CARD
 
 
-@pytest.mark.slow  # a Pilot app, ~2.2 CPU-s (t on a card with exercises stays fast)
+@pytest.mark.slow  # a Pilot app, ~2.2 CPU-s (CI runs it with t on a card with exercises)
 async def test_a_card_without_exercises_has_no_workshop_key():
     cards = {e.card for e in load_exercises()}
     palace = load_palace()

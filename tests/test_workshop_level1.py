@@ -132,15 +132,23 @@ def episodes_to_floor(epsilon0, epsilon_min, epsilon_decay):
 ''', "ValueError"),
 }
 
+# pl-epsilon-greedy's level-1 checks cost ~1.7 CPU-s a run (the other exercises' 0.1-0.4): its
+# two answers are slow (CI runs them); the other exercises' right and wrong answers stay fast.
+SLOW_ANSWERS = {"pl-epsilon-greedy"}
 
-@pytest.mark.parametrize("exercise_id", sorted(RIGHT))
+
+def answer_ids(answers: dict) -> list:
+    return [pytest.param(i, marks=pytest.mark.slow) if i in SLOW_ANSWERS else i for i in sorted(answers)]
+
+
+@pytest.mark.parametrize("exercise_id", answer_ids(RIGHT))
 def test_another_right_answer_passes(exercise_id):
     exercise, text = own(exercise_id, RIGHT[exercise_id])
     results = run_trusted(exercise, text, 1)
     assert all(r.ok for r in results), [(r.name, r.message) for r in results if not r.ok]
 
 
-@pytest.mark.parametrize("exercise_id", sorted(WRONG))
+@pytest.mark.parametrize("exercise_id", answer_ids(WRONG))
 def test_a_wrong_answer_fails_with_a_line_that_says_where(exercise_id):
     body, words = WRONG[exercise_id]
     exercise, text = own(exercise_id, body)

@@ -27,8 +27,10 @@ def test_the_mark_says_how_many_have_passed():
     assert objects_line(1, None, 30) == "1 object"
 
 
-# 100x32 is a second Pilot app of the same walk: slow (CI runs it); 80x24 stays in the fast loop
-@pytest.mark.parametrize("size", [(80, 24), pytest.param((100, 32), marks=pytest.mark.slow)])
+# Pilot: a second test of the map and room screens (~1.7 CPU-s at 80x24): slow at both sizes
+# (CI runs it); the fast loop keeps the map's and the room's own tests and the mark's text below.
+@pytest.mark.slow
+@pytest.mark.parametrize("size", [(80, 24), (100, 32)])
 async def test_map_tiles_and_the_room_list_show_workshop_passes(size):
     mine = sorted(e.id for e in load_exercises() if e.card == CARD)
     assert len(mine) == 2
@@ -60,7 +62,7 @@ async def test_map_tiles_and_the_room_list_show_workshop_passes(size):
         assert bare and all("workshop" not in prompts[card] for card in bare)
 
 
-@pytest.mark.slow  # a second Pilot app (the map tiles test stays in the fast loop)
+@pytest.mark.slow  # a second Pilot app (CI runs it with the map tiles test)
 async def test_a_pass_made_while_the_room_is_open_shows_when_it_comes_back():
     app = PalaceApp(load_palace())
     async with app.run_test(size=(100, 32)) as pilot:

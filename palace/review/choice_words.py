@@ -10,9 +10,12 @@ that option apart are in the answer. Words are compared by their Snowball stems
 future term' is 'no future term').
 
 Each word of the answer weighs by how few options have it: a word only one option has weighs 1,
-a word every option has weighs nothing. The option named is the one the answer's words weigh
-most for, by a clear margin, covering at least half of the answer's words, with at least one
-word no other option has or two that only it has together. Negation: the words a negation
+a word every option has weighs nothing; a word no option has (the learner's own elaboration:
+'agent' and 'earns' in 'the reward the agent earns') is no evidence either way. The option
+named is the one the answer's words weigh most for, by a clear margin, covering at least half
+of the answer's words that some option uses, with at least one word no other option has or
+two that only it has together (a weaker best will do where no other option has any evidence).
+An identifier is its words ('target sync interval' for target_update_interval). Negation: the words a negation
 rules out ('no squashing', 'not the target') are no evidence for any option, and an option
 that asserts a word the answer rules out (or rules out a word the answer asserts) is never
 the one named. A negation word alone names nothing, nor does a bare two-word contrast ('past
@@ -161,6 +164,7 @@ def words(text: str) -> Words:
     # 'BinaryReplayBuffer' is 'binary replay buffer', 'RuntimeError' a 'runtime error'
     text = re.sub(r"(?<=[a-z])(?=[A-Z][a-z])", " ", clean(text))
     text = text.casefold().replace("’", "'").replace("′", "'")
+    text = re.sub(r"(?<=[a-z0-9])_(?=[a-z])", " ", text)  # target_update_interval: its words
     for pattern, replacement in _CONTRACTIONS:
         text = pattern.sub(replacement, text)
     for letter, name in _GREEK.items():
@@ -228,7 +232,7 @@ def _asserted_of_others(typed: str, option: str) -> frozenset[str]:
         return frozenset()
     clauses = [words(part) for part in _CLAUSE.split(option) if part and part.strip()]
     own = [c for c in clauses if subject & c.all]
-    if not own or not any("not" in c.positive for c in own):
+    if not own:  # (what the option says of the subject is subtracted below: no contrast)
         return frozenset()
     theirs = frozenset().union(*(c.positive for c in clauses if not subject & c.all))
     return theirs - frozenset().union(*(c.positive for c in own))
@@ -258,6 +262,9 @@ def _best_by_words(typed: str, options: Sequence[str]) -> int | None:
         return None  # 'past vs future' names both sides, not which is which: ask again
     own = [words(option) for option in options]
     n = len(options)
+    # words no option has are the learner's own elaboration ('the reward the agent earns'):
+    # no evidence for or against any option, so coverage counts only the words options use
+    known = evidence & frozenset().union(*(option.all for option in own))
 
     def weight(token: str) -> float:
         df = sum(token in option.all for option in own)
@@ -290,18 +297,22 @@ def _best_by_words(typed: str, options: Sequence[str]) -> int | None:
             agreed = answer.negated & option.positive
             hits += sorted(agreed)
             against -= agreed
-        scores.append(sum(weight(t) for t in hits) - sum(max(weight(t), 0.5) for t in against))
-        covered.append(min(len(hits) / max(len(evidence), 1), 1.0))
+        # rounded: a sum over a set must not depend on the set's (hash-seeded) order
+        scores.append(round(sum(weight(t) for t in hits) -
+                            sum(max(weight(t), 0.5) for t in against), 6))
+        covered.append(min(len(hits) / max(len(known), 1), 1.0))
         unique.append(sum(1 for t in hits if weight(t) == 1.0 and t not in against))
     best = max(range(n), key=scores.__getitem__)
     rest = max(score for i, score in enumerate(scores) if i != best)
     rivals = max((unique[i] for i in range(n) if i != best), default=0)
     # a clear margin; a smaller one where only the best option has words of its own
     margin = 0.25 if unique[best] and not rivals else 0.5
-    if scores[best] < 1.0 or scores[best] - rest < margin or covered[best] < 0.5:
+    # a weaker best is enough when no other option has any evidence at all
+    floor = 1.0 if rest > 0 else 0.6
+    if scores[best] < floor or scores[best] - rest < margin or covered[best] < 0.5:
         return None
-    if rivals and rivals >= unique[best]:
-        return None  # the answer has as many words only another option has: ask again
+    if rivals and rivals >= unique[best] and scores[best] < 2 * rest:
+        return None  # as many words only another option has, and no clear lead: ask again
     return best
 
 

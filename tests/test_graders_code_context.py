@@ -7,6 +7,8 @@ each rule with the trap next to it.
 
 from __future__ import annotations
 
+import textwrap
+
 import pytest
 
 from palace.review import graders
@@ -109,3 +111,41 @@ def test_a_compound_only_against_a_side_without_a_preposition():
     assert graders.grade_recall(["18.9"], "9.3 ± 1.3").verdict == "wrong"
     assert graders.grade_recall(["the mean"], "a mean, as nn.MSELoss does").verdict == "right"
     assert graders.grade_recall(["the mean"], "a sum, so nothing is averaged").verdict == "wrong"
+
+
+LEARNER = '''class Learner:
+    def __init__(self, agent, dtype):
+        self._agent = agent
+        self.dtype = dtype
+
+    def swap(self, other):
+        self._other = other
+
+    def update(self, batch):
+        agent = self._agent
+        self.swap(None)
+        agent.prepare(batch)
+        self._thread.submit(agent.step, *batch)
+'''
+
+
+def test_an_alias_survives_a_method_call_that_cannot_rebind_it():
+    source = textwrap.dedent(LEARNER[LEARNER.index("    def update"):])
+    fragment = "self._thread.submit(agent.step, *batch)"
+    # only __init__ assigns self._agent: self.swap() cannot move it, agent.prepare() mutates
+    assert source_aliases(source, fragment, LEARNER) == (("agent", "self._agent"),)
+    # without the class any method of self may reassign it
+    assert source_aliases(source, fragment) == ()
+    rebinding = LEARNER.replace("self._other = other", "self._agent = other")
+    assert source_aliases(source, fragment, rebinding) == ()
+
+
+def test_an_attribute_assigned_from_a_name_is_that_name_after_it_not_before():
+    source = "def f(self, dtype):\n    self.dtype = dtype\n    x = zeros(dtype=dtype)\n"
+    aliases = source_aliases(source, "x = zeros(dtype=dtype)")
+    assert aliases == (("self.dtype", "dtype"),)
+    assert same_code("x = zeros(dtype=self.dtype)", "x = zeros(dtype=dtype)", aliases=aliases)
+    after = "def f(self, dtype):\n    x = zeros(dtype=dtype)\n    self.dtype = dtype\n"
+    assert source_aliases(after, "x = zeros(dtype=dtype)") == ()
+    assert not same_code("x = zeros(dtype=self.dtype)", "x = zeros(dtype=dtype)",
+                         aliases=source_aliases(after, "x = zeros(dtype=dtype)"))

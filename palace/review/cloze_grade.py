@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import ast
+import io
 import re
+import tokenize
 from collections.abc import Sequence
 from functools import cache
 
@@ -171,6 +173,23 @@ def _case_slip(text: str, right: Sequence[str]) -> str | None:
     return None
 
 
+def _without_comments(text: str) -> str:
+    """The code with its `# comments` taken out (the text as it is where it is no Python)."""
+    if "#" not in text:
+        return text
+    try:
+        tokens = list(tokenize.generate_tokens(io.StringIO(text).readline))
+    except (tokenize.TokenError, SyntaxError, ValueError):
+        return text
+    lines = text.splitlines(keepends=True)
+    for token in reversed(tokens):  # from the end, so the earlier columns stay right
+        if token.type == tokenize.COMMENT:
+            row, column = token.start
+            lines[row - 1] = lines[row - 1][:column].rstrip() + (
+                "\n" if lines[row - 1].endswith("\n") else "")
+    return "".join(lines).strip()
+
+
 def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
                 accept: Sequence[str] = (), around: Sequence[str] = (),
                 aliases: Sequence[tuple[str, str]] = (), rank: int | None = None,
@@ -185,7 +204,7 @@ def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
 
     Raises AskAgain when the answer is the fragment on its own but reads differently in its
     place (`1.0 - done.float()` after `next_q *`): the brackets are asked for."""
-    text = clean(given)
+    text = _without_comments(clean(given))  # a comment is never part of the code's meaning
     if canonical(text) is None and (m := _PROSE_BEFORE_CODE.match(text)):
         text = text[m.end():]  # 'with replace=False': the code, said in a sentence
     typed = _code(text)

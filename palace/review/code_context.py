@@ -156,15 +156,52 @@ def _stores(statement: ast.stmt) -> set[tuple[str, ...]]:
     return out
 
 
+def _rebound(class_source: str) -> frozenset[str] | None:
+    """The attributes of `self` that a method other than `__init__` assigns (a call of a
+    method may change those); None when the class is not known (any may change)."""
+    try:
+        tree = ast.parse(class_source) if class_source else None
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        tree = None
+    if tree is None:
+        return None
+    found = set()
+    for function in ast.walk(tree):
+        if isinstance(function, ast.FunctionDef | ast.AsyncFunctionDef) and \
+                function.name != "__init__":
+            for node in ast.walk(function):
+                if isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store | ast.Del) \
+                        and isinstance(node.value, ast.Name) and node.value.id == "self":
+                    found.add(node.attr)
+    return frozenset(found)
+
+
+def _kept(path: tuple[str, ...], stores: set[tuple[str, ...]], rebound: frozenset[str] | None,
+          called: set[str]) -> bool:
+    """Whether a statement leaves `path` bound to the same object: nothing assigns it or its
+    root, and no method called on its root may reassign it (a call on a local name never
+    rebinds that name)."""
+    if path in stores or path[:1] in stores:
+        return False
+    if len(path) > 1 and path[0] in called:
+        return rebound is not None and len(path) == 2 and path[0] == "self" and \
+            path[1] not in rebound
+    return True
+
+
 @cache
-def source_aliases(source: str, fragment: str) -> tuple[tuple[str, str], ...]:
+def source_aliases(source: str, fragment: str,
+                   class_source: str = "") -> tuple[tuple[str, str], ...]:
     """`(name, path)` for each `name = path` (a name or dotted path, no call) among the
     statements before the blank's, in straight-line code of the same block, that nothing
-    between reassigns or changes: the two are one value at the blank."""
+    between reassigns or changes: the two are one value at the blank. `self.x = name` reads
+    the other way (`self.x` is `name` after it). A method called on `self` between may change
+    an attribute of it, unless `class_source` shows that only `__init__` assigns that one."""
     try:
         tree = ast.parse(source)
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         return ()
+    rebound = _rebound(class_source)
     squeeze = _squeeze(fragment)
     for block in ast.walk(tree):
         body = getattr(block, "body", None)
@@ -176,18 +213,26 @@ def source_aliases(source: str, fragment: str) -> tuple[tuple[str, str], ...]:
                                                     ast.If | ast.For | ast.While | ast.With |
                                                     ast.Try):
                 continue
-            aliases: dict[str, tuple[str, ...]] = {}
+            aliases: dict[tuple[str, ...], tuple[str, ...]] = {}
             for before in body[:index]:
-                changed = _stores(before)
-                aliases = {name: path for name, path in aliases.items()
-                           if (name,) not in changed and path not in changed and
-                           path[:1] not in changed}
+                stores = {path for path in _stores(before)
+                          if len(path) > 1 or _assigns_name(before, path[0])}
+                called = {path[0] for path in _stores(before) - stores}
+                aliases = {key: path for key, path in aliases.items()
+                           if _kept(key, stores, rebound, called) and
+                           _kept(path, stores, rebound, called)}
                 if isinstance(before, ast.Assign) and len(before.targets) == 1 and \
-                        isinstance(before.targets[0], ast.Name) and \
-                        (path := dotted(before.value)) is not None and len(path) > 1:
-                    aliases[before.targets[0].id] = path
-            return tuple((name, ".".join(path)) for name, path in aliases.items())
+                        (key := dotted(before.targets[0])) is not None and \
+                        (path := dotted(before.value)) is not None and \
+                        len(key) + len(path) > 2 and (len(key) == 1 or len(path) == 1):
+                    aliases[key] = path
+            return tuple((".".join(key), ".".join(path)) for key, path in aliases.items())
     return ()
+
+
+def _assigns_name(statement: ast.stmt, name: str) -> bool:
+    return any(isinstance(node, ast.Name) and node.id == name and
+               isinstance(node.ctx, ast.Store | ast.Del) for node in ast.walk(statement))
 
 
 @cache

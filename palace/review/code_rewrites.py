@@ -13,6 +13,11 @@ each has a trap beside it that stays different (tests/answer_corpus/forms.toml):
   mask (`done`), where the two are the same numbers; `x.float()` without the `1 -` stays wrong;
   `torch.logical_not(x)` and `x.logical_not()` are `~x` (the same on a bool tensor);
 - `p.requires_grad = v` is `p.requires_grad_(v)`;
+- trailing full slices are left out (`x[-1, :, :]` and `x[-1, ...]` are `x[-1]`; `x[-1, 0]`
+  and `x[:, -1]` stay themselves), and an index of full slices and one `None` is
+  `unsqueeze` at that place (`x[:, None]` is `x.unsqueeze(1)`, `x[None, :]` `x.unsqueeze(0)`);
+- a tuple built by `+` is the tuple with a starred part: `(n,) + shape` is `(n, *shape)`,
+  `shape + (n,)` is `(*shape, n)` (so the two orders stay different);
 - `float(x)` as an operand of a comparison is `x` (a number compares the same as a float;
   `int(x)` truncates, so it stays itself);
 - an activation said three ways is one: `torch.relu(x)`, `F.relu(x)` and `nn.ReLU()(x)` are
@@ -126,6 +131,19 @@ def _functional_call(name: str, args: list) -> ast.Call:
     return ast.Call(func, args, [])
 
 
+def _full(node: ast.AST) -> bool:
+    return isinstance(node, ast.Slice) and node.lower is None and node.upper is None and \
+        node.step is None
+
+
+def _ellipsis(node: ast.AST) -> bool:
+    return isinstance(node, ast.Constant) and node.value is Ellipsis
+
+
+def _none(node: ast.AST) -> bool:
+    return isinstance(node, ast.Constant) and node.value is None
+
+
 class _Rewrite(ast.NodeTransformer):
     def visit_Call(self, node: ast.Call) -> ast.AST:
         self.generic_visit(node)
@@ -176,9 +194,32 @@ class _Rewrite(ast.NodeTransformer):
 
     def visit_Subscript(self, node: ast.Subscript) -> ast.AST:
         self.generic_visit(node)
+        if isinstance(node.ctx, ast.Load) and isinstance(node.slice, ast.Tuple):
+            items = list(node.slice.elts)
+            while len(items) > 1 and (_full(items[-1]) or _ellipsis(items[-1])):
+                items.pop()  # x[-1, :, :] and x[-1, ...] are x[-1]: the rest is all of it
+            node.slice = items[0] if len(items) == 1 else ast.Tuple(items, ast.Load())
+        if isinstance(node.ctx, ast.Load):
+            items = node.slice.elts if isinstance(node.slice, ast.Tuple) else [node.slice]
+            nones = [k for k, item in enumerate(items) if _none(item)]
+            if len(nones) == 1 and all(_full(item) for item in items if not _none(item)):
+                # x[:, None] is x.unsqueeze(1): a new axis of size 1 at that place
+                return _call(node.value, "unsqueeze", [ast.Constant(nones[0])])
         if isinstance(node.slice, ast.Constant) and node.slice.value == 0 and \
                 type(node.slice.value) is int and (reduced := self._reduced(node.value)):
             return reduced
+        return node
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        self.generic_visit(node)
+        if isinstance(node.op, ast.Add) and isinstance(node.left, ast.Tuple) != isinstance(
+                node.right, ast.Tuple) and not any(isinstance(side, ast.Constant | ast.List)
+                                                   for side in (node.left, node.right)):
+            # (n,) + shape is (n, *shape), shape + (n,) is (*shape, n): one tuple, built
+            def parts(side: ast.expr) -> list[ast.expr]:
+                return list(side.elts) if isinstance(side, ast.Tuple) else \
+                    [ast.Starred(side, ast.Load())]
+            return ast.Tuple([*parts(node.left), *parts(node.right)], ast.Load())
         return node
 
     def visit_Assign(self, node: ast.Assign) -> ast.AST:

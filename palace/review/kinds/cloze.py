@@ -112,7 +112,7 @@ def _around_and_aliases(source: str, class_source: str, fragment: str) -> tuple[
     used = [(attribute, function) for attribute, function in module_functions(class_source)
             if re.search(rf"(?<![\w.]){re.escape(attribute)}(?!\w)", fragment)]
     functions = [function for _, function in used]
-    aliases = (*source_aliases(source, fragment), *self_attributes(source),
+    aliases = (*source_aliases(source, fragment, class_source), *self_attributes(source),
                *((function, attribute) for attribute, function in used
                  if functions.count(function) == 1))
     return code_around(source, fragment), aliases

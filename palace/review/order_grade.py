@@ -26,9 +26,20 @@ def _name_score(part: str, name: str) -> float:
     return max(similarity(part, name), cover * 0.95)
 
 
+# a symbol said by its name ('equals sign' for the "=" of an item), on both sides
+_SYMBOL_NAMES = ((re.compile(r"\bequals?(?:\s+sign)?\b|(?<![<>!=])=(?!=)"), " equals "),
+                 (re.compile(r"\bplus(?:\s+sign)?\b|\+"), " plus "))
+
+
+def _spoken(text: str) -> str:
+    for pattern, name in _SYMBOL_NAMES:
+        text = pattern.sub(name, text)
+    return normalise_text(text)
+
+
 def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
-    names = [normalise_text(item) for item in items]
-    text = normalise_text(typed)
+    names = [_spoken(item) for item in items]
+    text = _spoken(typed)
     # 'BCHW' or 'B C H W': each item by its first letter, where those letters are distinct.
     initials = [name[:1] for name in names]
     compact = text.replace(" ", "")
@@ -46,7 +57,7 @@ def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
     parts = typed.split(separator) if separator else [typed]
     sequence: list[int | None] = []
     for part in parts[: len(names) * 2]:
-        part_text = normalise_text(part)
+        part_text = _spoken(part)
         if not part_text or not names:
             continue
         scores = [_name_score(part_text, name) for name in names]

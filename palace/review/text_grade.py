@@ -156,10 +156,10 @@ def _side_value(side: str) -> float | None:
 
 
 def _equation_value(given: str) -> str | None:
-    """'210*160 = 33600', '0.99^10 = 0.904', '20% of 200 = 40', 'lr = 2.5e-4': the last
+    """'210*160 = 33600', '0.99^10 ≈ 0.904', '20% of 200 = 40', 'lr = 2.5e-4': the last
     number when every side that holds a number agrees; a side that is only a name (no digit)
     labels the number. None when a side is neither, or two numbers disagree."""
-    sides = [side.strip() for side in given.split("=")]
+    sides = [side.strip() for side in re.split(r"≈|~=|=", given)]  # '0.99^10 ≈ 0.904' too
     if len(sides) < 2 or not all(sides):
         return None
     values = []

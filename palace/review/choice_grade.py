@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 
-from palace.review import choice_words
+from palace.review import choice_polarity, choice_words
 from palace.review.answers import (
     char_diff,
     clean,
@@ -103,13 +103,21 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
             return Grade("close", shown, "a spelling slip", 0.5,
                          char_diff(typed_text, texts[right_index]))
         return chosen(slips[0])
+    opposite = Grade("wrong", shown, "that says the opposite of the right option")
+
+    def said(index: int) -> Grade:  # in the learner's own words: they must not contradict it
+        if index == right_index and (choice_words.contradicts(clean(given), right_text) or
+                                     choice_polarity.contradicts(given, right_text)):
+            return opposite
+        return chosen(index)
+
     if (index := option_by_key(typed, accept, len(options))) is not None:
-        return chosen(index)  # a phrase the prompt's `accept` gives for one option
+        return said(index)  # a phrase the prompt's `accept` gives for one option
     swapped = Grade("wrong", shown, "the words of an option, paired the other way round")
     if (index := _option_by_words(typed, options)) is not None:
-        return swapped if choice_words.crossed(clean(given), options[index]) else chosen(index)
+        return swapped if choice_words.crossed(clean(given), options[index]) else said(index)
     if (index := option_by_meaning(clean(given), options)) is not None:
-        return chosen(index)  # the learner's own words for one option (choice_words.py)
+        return said(index)  # the learner's own words for one option (choice_words.py)
     if choice_words.swapped_option(clean(given), options) is not None:
         return swapped
     raise AskAgain(f"that names no option: type {letters} or the start of an option")

@@ -49,10 +49,11 @@ being it its it's this that these those there here they them their we you i he s
 does did doing so then than which who whom what when where how just also very each into onto
 upon about would will can could should may might must has have had any some s t get gets got
 getting gotten become becomes became becoming""".split())
-_NEGATIONS = frozenset({"not", "no", "never", "without", "nor", "neither"})
+_NEGATIONS = frozenset({"not", "no", "never", "without", "nor", "neither", "nobody", "noone"})
 # 'does nothing', 'computes nothing': the thing said is that nothing happens, so these assert
 # 'not' and a word of their own, and rule out none of the words after them.
 _NOTHING = frozenset({"nothing", "none"})
+_SOMETHING = frozenset({"someth", "all"})  # stems: something, everything
 _SCOPE_ENDS = frozenset({"but", "so", "because", "since", "while", "whereas", "yet", "and",
                          "only"})
 _SCOPE_WORDS = 6  # a negation rules out at most this many content words after it
@@ -147,6 +148,9 @@ _SAME_ALONE = re.compile(r"^\W*(?:(?:they|the\s+two|both)\s*(?:'re|are)\s+)?(?:j
 class Words:
     positive: frozenset[str]  # asserted, negation words as the one token 'not'
     negated: frozenset[str]  # ruled out ('no squashing': squash)
+    # what a negation denies itself: the first two words it rules out, before a 'to' ('cannot
+    # scale to huge state spaces' denies the scaling, not that state spaces are huge)
+    denied: frozenset[str] = frozenset()
 
     @property
     def all(self) -> frozenset[str]:
@@ -170,6 +174,7 @@ def words(text: str) -> Words:
     for letter, name in _GREEK.items():
         text = text.replace(letter, name)
     text = re.sub(r"\bin[\s-]+place\b", "inplace", text)
+    text = re.sub(r"\bno\s+one\b", "nobody", text)
     text = _american(text)
     text = _NOT_SUPPORTED.sub(r"not \1 \2", text)
     if _SAME_ALONE.match(text):
@@ -181,6 +186,8 @@ def words(text: str) -> Words:
     negated: set[str] = set()
     scope = 0
     ruled_out = 0  # words the current negation has ruled out so far
+    denied: set[str] = set()
+    heads = 0  # words of the current negation that it denies itself (`Words.denied`)
     for m in _TOKEN.finditer(text):
         if m.group("break"):
             # 'not (terminated or truncated)': an opening bracket right after it keeps the scope
@@ -197,10 +204,16 @@ def words(text: str) -> Words:
             word = m.group("word")
             if word in _NEGATIONS:
                 positive.add("not")
-                scope, ruled_out = _SCOPE_WORDS, 0
+                scope, ruled_out, heads = _SCOPE_WORDS, 0, 2
                 continue
+            if word in ("to", "into", "onto", "such"):
+                heads = 0
             if word in _NOTHING:
                 positive.update(("not", "noth"))
+                # 'nothing useful lost' rules out what it qualifies, as 'no useful …' does
+                after = re.match(r"\s+([^\W\d]+)", text[m.end():])
+                if after and after.group(1) not in _STOP | _NEGATIONS | _SCOPE_ENDS:
+                    scope, ruled_out, heads = _SCOPE_WORDS, 0, 2
                 continue
             if word in _SCOPE_ENDS and ruled_out:
                 scope = 0  # 'not random but greedy'; 'not because …' still negates what follows
@@ -212,11 +225,15 @@ def words(text: str) -> Words:
         for token in found:
             if scope > 0:
                 negated.add(token)
+                if heads > 0:
+                    denied.add(token)
+                    heads -= 1
                 scope -= 1
                 ruled_out += 1
             else:
                 positive.add(token)
-    return Words(frozenset(positive), frozenset(negated - positive))
+    return Words(frozenset(positive), frozenset(negated - positive),
+                 frozenset(denied - positive))
 
 
 _CLAUSE = re.compile(r"[;.]|,\s*(?:but|while|whereas|and)\b|\b(?:whereas|while)\b")
@@ -236,6 +253,60 @@ def _asserted_of_others(typed: str, option: str) -> frozenset[str]:
         return frozenset()
     theirs = frozenset().union(*(c.positive for c in clauses if not subject & c.all))
     return theirs - frozenset().union(*(c.positive for c in own))
+
+
+def _against(typed: str, option_text: str) -> tuple[frozenset[str], frozenset[str]]:
+    """The words on which the answer and the option disagree (one asserts what the other rules
+    out), and the words that look like a disagreement but are the same idea said another way
+    (counted as agreement)."""
+    answer, option = words(typed), words(option_text)
+    against = (answer.negated & option.positive) | (answer.positive & option.negated)
+    agreed: frozenset[str] = frozenset()
+    if answer.negated & option.negated:
+        # the same negation, its scope read wider in one of them ('one frame does not show
+        # where the ball is going' and 'shows where the ball is, not where it is going')
+        against -= answer.negated & option.positive
+    if against & answer.negated:
+        # 'a table can't generalise between similar screens' and 'a table cannot scale …;
+        # a network generalises between similar states': what the answer denies of its
+        # subject, the option asserts only of another one: the same idea, not a conflict
+        other = _asserted_of_others(typed, option_text) & answer.negated & option.positive
+        agreed |= other
+        if other:  # and the rest of what it denies is the scope of that one negation
+            against -= answer.negated
+    if _PURPOSE.match(clean(typed)) and _COUNTERFACTUAL.search(option_text.casefold()):
+        # 'so that a lucky early game is not kept' is the reason 'a lucky episode would be
+        # kept' gives: what the answer's purpose rules out is what the option says would be
+        agreed |= answer.negated & option.positive
+        against -= answer.negated & option.positive
+    return frozenset(against), agreed
+
+
+# a sentence that says what happens under a condition ('without exploration the agent …
+# never finds better moves', 'squashing them would …') denies nothing of what does happen
+_CONDITIONAL = re.compile(r"^\W*(?:without|if|unless|otherwise)\b|\b(?:would|could)\b",
+                          re.IGNORECASE)
+_FACT_CLAUSE = re.compile(r"[;,]|\.(?:\s|$)|\b(?:so|but|while|whereas)\b", re.IGNORECASE)
+
+
+def contradicts(typed: str, option_text: str) -> bool:
+    """Whether an answer with no negation of its own asserts what the option denies
+    ('someone labels the right action' for 'No one labels the right action; …', 'it calls the
+    network' for '… drawn without calling the network', 'it changes everything' for 'it
+    changes nothing'): whatever else it shares with the option, it says the opposite."""
+    answer = words(typed)
+    if "not" in answer.positive or answer.negated:
+        return False  # an answer with a negation of its own is weighed by _best_by_words
+    denied: set[str] = set()
+    for clause in _FACT_CLAUSE.split(clean(option_text)):
+        if clause and clause.strip() and not _CONDITIONAL.search(clause):
+            said = words(clause)
+            denied |= said.denied | ({"noth"} if "noth" in said.positive else set())
+    # what the option denies of one thing and asserts of another ('the target y was earned
+    # by that action; the other actions have no target') is no denial of the word itself
+    denied -= words(option_text).positive - {"noth"}
+    asserted = (answer.positive - {"noth"}) | ({"noth"} if answer.positive & _SOMETHING else set())
+    return bool(asserted & denied)
 
 
 def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
@@ -270,33 +341,14 @@ def _best_by_words(typed: str, options: Sequence[str]) -> int | None:
         df = sum(token in option.all for option in own)
         return 0.0 if df == 0 else (n - df) / (n - 1)
 
-    purpose = bool(_PURPOSE.match(clean(typed)))
     scores, covered, unique = [], [], []
     for text, option in zip(options, own, strict=True):
         # a word the answer rules out that the option rules out too is agreement ('no motion
-        # information' and 'not which way or how fast it moves'); one the option asserts and
-        # the answer rules out (or the other way round) counts against it
+        # information' and 'not which way or how fast it moves')
         hits = [t for t in evidence if t in option.all] + [
             t for t in answer.negated if t in option.negated]
-        against = (answer.negated & option.positive) | (answer.positive & option.negated)
-        if answer.negated & option.negated:
-            # the same negation, its scope read wider in one of them ('one frame does not show
-            # where the ball is going' and 'shows where the ball is, not where it is going')
-            against -= answer.negated & option.positive
-        if against & answer.negated:
-            # 'a table can't generalise between similar screens' and 'a table cannot scale …;
-            # a network generalises between similar states': what the answer denies of its
-            # subject, the option asserts only of another one: the same idea, not a conflict
-            other = _asserted_of_others(typed, text) & answer.negated & option.positive
-            hits += sorted(other)
-            if other:  # and the rest of what it denies is the scope of that one negation
-                against -= answer.negated
-        if purpose and _COUNTERFACTUAL.search(text.casefold()):
-            # 'so that a lucky early game is not kept' is the reason 'a lucky episode would be
-            # kept' gives: what the answer's purpose rules out is what the option says would be
-            agreed = answer.negated & option.positive
-            hits += sorted(agreed)
-            against -= agreed
+        against, agreed = _against(typed, text)
+        hits += sorted(agreed)
         # rounded: a sum over a set must not depend on the set's (hash-seeded) order
         scores.append(round(sum(weight(t) for t in hits) -
                             sum(max(weight(t), 0.5) for t in against), 6))

@@ -169,7 +169,9 @@ def _evaluate(node: ast.AST) -> float:
 
 
 def arithmetic(text: str) -> float | None:
-    """'210x160x3', '64 × 7 × 7', '10,000 / 156', '1 - 0.21': numbers and + - * / only."""
+    """'210x160x3', '64 × 7 × 7', '10,000 / 156', '1 - 0.21': numbers and + - * / only;
+    Python's '0.99**10' is '0.99^10'."""
+    text = re.sub(r"\*\s*\*", "^", text)
     if not _ARITHMETIC.match(text) or not re.search(r"\d\s*[+\-*/×x·^]\s*[\d(.]", text):
         return None
     expression = re.sub(r"[×x·]", "*", text).replace("^", "**")

@@ -81,6 +81,25 @@ def _items_by_number(typed: str, n: int, shown_order: Sequence[int]) -> list[int
             for tok in numbers]
 
 
+_VALUE = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?![\w.])")  # '20' in '20 (after conv1)', not in 'conv1'
+
+
+def _items_by_value(typed: str, items: Sequence[str]) -> list[int | None] | None:
+    """'84 20 9 7' for items '84 (the input frame)', '20 (after conv1)', …: where each item
+    has its own number (the first one in its text, a different one for each item), a
+    sequence of those numbers, and only those, is the order. (The shown numbers 1 to n are
+    read first.)"""
+    if not _ORDER_NUMBERS.match(typed):
+        return None
+    values = [float(m.group(0)) if (m := _VALUE.search(item)) else None for item in items]
+    if None in values or len(set(values)) != len(values):
+        return None
+    typed_values = [float(tok) for tok in _VALUE.findall(typed)]
+    if not typed_values or not set(typed_values) <= set(values):
+        return None
+    return [values.index(value) for value in typed_values]
+
+
 def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | None = None) -> Grade:
     """Items typed as the numbers they were shown with ('3 1 2') or by name ('a, b, c').
 
@@ -94,6 +113,8 @@ def grade_order(items: Sequence[str], given: str, shown_order: Sequence[int] | N
     if not typed:
         return Grade("wrong", shown, "no answer")
     sequence = _items_by_number(typed, n, shown_order)
+    if sequence is None:
+        sequence = _items_by_value(typed, items)
     if sequence is None:
         sequence = _items_by_name(typed, items)
     in_place = sum(1 for i, item in enumerate(sequence[:n]) if item == i)

@@ -9,22 +9,39 @@ from palace.review.answers import char_diff, clean, normalise_text, spelling_sli
 from palace.review.numbers import digit_words, read_number
 from palace.review.verdicts import Grade
 
-# '32 (moon)', '95 (b, l)', '84 (f = 8, r = 4)': a note in brackets after the number, with no
-# digit in it or with the number's own digits in order (its working); "it's 84", 'the number
-# is 84': words before it.
+# '32 (moon)', '95 (b, l)', '84 (f = 8, r = 4)', '84 — f is 8, r is 4': a note after the
+# number, in brackets or after a dash, colon or comma, with no digit in it or with the
+# number's own digits in order (its working; '84 — no, 48' states another number and is kept
+# whole, so it is wrong); "it's 84", 'the number 4', 'the number is 84': words before it.
 _NOTE_TAIL = re.compile(r"^(.*?\S)\s*\(([^()]*)\)\s*\.?$")
-_SAID_BEFORE = re.compile(r"^(?:it\s*'?s|it\s+is|that\s*'?s|that\s+is|the\s+number\s+is|"
-                          r"the\s+answer\s+is)\s+", re.IGNORECASE)
+_NOTE_AFTER = re.compile(r"^(.*?\S)\s*(?:[—–:;,]|\s-\s|--)\s*(.*)$")
+_SAID_BEFORE = re.compile(r"^(?:(?:it\s*'?s|it\s+is|that\s*'?s|that\s+is|the\s+answer\s+is)"
+                          r"\s+)?(?:the\s+)?(?:number|peg)\s*(?:is\s+|:\s*)?(?=\S)|"
+                          r"^(?:it\s*'?s|it\s+is|that\s*'?s|that\s+is|the\s+answer\s+is)\s+",
+                          re.IGNORECASE)
+_DIGIT_NAMES = {"zero": "0", "one": "1", "two": "2", "three": "3", "four": "4", "five": "5",
+                "six": "6", "seven": "7", "eight": "8", "nine": "9"}
+
+
+def _digits_of(text: str) -> str:
+    """The digits a note states, in order, digit words too ('f is eight' has 8)."""
+    return "".join(_DIGIT_NAMES.get(token, token) for token in
+                   re.findall(r"\d+|[^\W\d_]+", text.casefold())
+                   if token.isdigit() or token in _DIGIT_NAMES)
 
 
 def _number_said(given: str) -> str:
-    """The number part of a to_number answer: a bracketed note after it and 'it's' before it
-    are not digits of the peg."""
-    text = clean(given).replace("’", "'").strip()
-    if (m := _NOTE_TAIL.match(text)) is not None and "".join(re.findall(r"\d", m.group(2))) in (
-            "", "".join(re.findall(r"\d", m.group(1)))):
-        text = m.group(1)
-    return _SAID_BEFORE.sub("", text)
+    """The number part of a to_number answer: a note after it that decodes or restates it
+    and 'it's' or 'the number' before it are not digits of the peg."""
+    text = _SAID_BEFORE.sub("", clean(given).replace("’", "'").strip())
+    for pattern in (_NOTE_TAIL, _NOTE_AFTER):
+        if (m := pattern.match(text)) is not None:
+            head, note = _SAID_BEFORE.sub("", m.group(1)), _digits_of(m.group(2))
+            own = "".join(re.findall(r"\d", head)) or digit_words(head) or ""
+            if note in ("", own) or (read_number(head) is not None and note == str(
+                    read_number(head).value)):
+                return head
+    return text
 
 
 _ARTICLES = {"the", "a", "an", "some", "two", "big", "my"}

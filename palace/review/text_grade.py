@@ -145,6 +145,8 @@ _PAREN_TAIL = re.compile(r"^(.*\S)\s*\(([^()]*)\)\s*\.?$")
 
 _PERCENT_OF = re.compile(r"^(.+?)\s*(?:%|percent)\s+of\s+(.+)$", re.IGNORECASE)
 _LABEL_SIDE = re.compile(r"^[^\W\d][\w′'.\s]{0,24}$")  # 'lr', 'γ', 'batch size', 'ε'
+# '10 × lr', 'lr * 10', '√(0.01 g²)': a computation over names, the working before its result
+_FORMULA_SIDE = re.compile(r"^(?=[^=]*[^\W\d_])(?=[^=]*[×x·*/+^√-])[\w′'.\s()×·*/+^√²-]{1,40}$")
 
 
 def _side_value(side: str) -> float | None:
@@ -165,7 +167,8 @@ def _equation_value(given: str) -> str | None:
     values = []
     for side in sides:
         value = _side_value(side)
-        if value is None and not _LABEL_SIDE.match(side):
+        if value is None and not (_LABEL_SIDE.match(side) or side is not sides[-1] and
+                                  _FORMULA_SIDE.match(side)):
             return None
         values.append(value)
     if values[-1] is None:

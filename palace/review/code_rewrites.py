@@ -24,6 +24,9 @@ each has a trap beside it that stays different (tests/answer_corpus/forms.toml):
   `torch.nn.functional.relu(x)`, for each function of torch.nn.functional that takes its input
   and at most `inplace` (relu, sigmoid, tanh, selu, …; not elu with its alpha, not softmax
   with its dim);
+- `x.__getitem__(i)` is `x[i]`, `getattr(x, 'a')` is `x.a` and the statement
+  `setattr(x, 'a', v)` is `x.a = v` (a string that is no identifier, a third argument of
+  getattr, or another attribute stays different);
 - a bare class name of torch.nn or torch.optim (`LazyLinear`, `RMSprop`) is `nn.LazyLinear`,
   `optim.RMSprop`, as after `from torch.nn import LazyLinear`.
 
@@ -144,6 +147,15 @@ def _none(node: ast.AST) -> bool:
     return isinstance(node, ast.Constant) and node.value is None
 
 
+def _attribute_name(node: ast.AST) -> str | None:
+    """The attribute a constant string names in getattr/setattr ('deterministic'), if it is
+    an identifier (getattr(x, 'not a name') is no attribute access to write with a dot)."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, str) and \
+            node.value.isidentifier():
+        return node.value
+    return None
+
+
 class _Rewrite(ast.NodeTransformer):
     def visit_Call(self, node: ast.Call) -> ast.AST:
         self.generic_visit(node)
@@ -155,9 +167,15 @@ class _Rewrite(ast.NodeTransformer):
                 not node.keywords and isinstance(node.args[0], ast.Constant) and \
                 node.args[0].value == 0 and type(node.args[0].value) is int:
             return ast.Call(func, [node.args[1]], [])
+        if isinstance(func, ast.Name) and func.id == "getattr" and len(node.args) == 2 and \
+                not node.keywords and (attr := _attribute_name(node.args[1])):
+            return ast.Attribute(node.args[0], attr, ast.Load())  # getattr(x, 'a') is x.a
         if not isinstance(func, ast.Attribute):
             return node
         receiver, name = func.value, func.attr
+        if name == "__getitem__" and len(node.args) == 1 and not node.keywords and \
+                not isinstance(node.args[0], ast.Starred):
+            return ast.Subscript(receiver, node.args[0], ast.Load())  # x.__getitem__(i) is x[i]
         if name == "logical_not" and not node.keywords and (
                 len(node.args) == 1 and _dtype(receiver) == ("module", "torch") or
                 not node.args and _dtype(receiver) is None):
@@ -220,6 +238,18 @@ class _Rewrite(ast.NodeTransformer):
                 return list(side.elts) if isinstance(side, ast.Tuple) else \
                     [ast.Starred(side, ast.Load())]
             return ast.Tuple([*parts(node.left), *parts(node.right)], ast.Load())
+        return node
+
+    def visit_Expr(self, node: ast.Expr) -> ast.AST:
+        self.generic_visit(node)
+        call = node.value
+        if isinstance(call, ast.Call) and isinstance(call.func, ast.Name) and \
+                call.func.id == "setattr" and len(call.args) == 3 and not call.keywords and \
+                (attr := _attribute_name(call.args[1])) and \
+                not isinstance(call.args[2], ast.Starred):
+            # setattr(x, 'a', v) as a statement is x.a = v
+            target = ast.Attribute(call.args[0], attr, ast.Store())
+            return self.visit_Assign(ast.Assign([target], call.args[2]))
         return node
 
     def visit_Assign(self, node: ast.Assign) -> ast.AST:

@@ -15,7 +15,10 @@ changes, shifts, drifts), an answer's clause contradicts it when
 'Doesn't move' is still and 'not stable' is moving. A word the answer rules out ('not a
 target that moves') is no claim about that word. 'One' in an option's later clause ('a
 frozen one') is the thing its first clause names, so 'the target stays fixed' is no
-contradiction of 'a target that moves …; a frozen one …'.
+contradiction of 'a target that moves …; a frozen one …'. And the other way round, an answer
+that says the still side by ruling out the moving one ('so the target doesn't move with every
+update') agrees with such an option: what it rules out is the side the option contrasts it
+with, no conflict (`agreed`, read by choice_words' weighing).
 """
 
 from __future__ import annotations
@@ -76,3 +79,23 @@ def contradicts(typed: str, option: str) -> bool:
             if rest & (by_side[other] - by_side[side]):
                 return True  # 'labels that move' where the option's labels are stable
     return False
+
+
+def agreed(typed: str, option: str) -> frozenset[str]:
+    """The words an answer rules out that the option's moving side asserts, where the answer
+    says the still side by ruling out motion ('so the target doesn't move with every update'
+    for 'A target that moves with every update makes …; a frozen one gives stable labels'):
+    the same idea as the option's contrast, not a conflict with it (and the other way round)."""
+    by_side = _option_sides(option)
+    if not (by_side["still"] and by_side["move"]):
+        return frozenset()
+    found: set[str] = set()
+    for part in _CLAUSE.split(clean(typed)):
+        if not part or not part.strip():
+            continue
+        said = words(part)
+        for side, ruled_out in (("move", _MOVE), ("still", _STILL)):
+            if said.negated & ruled_out and not said.positive & ruled_out:
+                found |= said.negated & (by_side[side] | ruled_out)
+    option_words = words(option)
+    return frozenset(found & option_words.positive)

@@ -274,6 +274,12 @@ def _against(typed: str, option_text: str) -> tuple[frozenset[str], frozenset[st
         agreed |= other
         if other:  # and the rest of what it denies is the scope of that one negation
             against -= answer.negated
+    if against & answer.negated:  # 'doesn't move' for the still side of a contrast
+        from palace.review.choice_polarity import agreed as contrast_agreed
+
+        sides = contrast_agreed(typed, option_text)
+        agreed |= sides
+        against -= sides
     if _PURPOSE.match(clean(typed)) and _COUNTERFACTUAL.search(option_text.casefold()):
         # 'so that a lucky early game is not kept' is the reason 'a lucky episode would be
         # kept' gives: what the answer's purpose rules out is what the option says would be

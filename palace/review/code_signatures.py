@@ -4,7 +4,9 @@ A dotted name is looked up only from a fixed table of modules the project itself
 (torch, torch.nn, torch.optim, numpy, math, builtins), one attribute at a time with
 `inspect.getattr_static` (no property, no module `__getattr__` runs), and only the signature
 of what is found is read (`inspect.signature`, or the first lines of a torch builtin's own
-docstring that spell its signature). Nothing a learner typed is imported or called.
+docstring that spell its signature). A method of an unknown receiver is read from a fixed
+list of owner classes (gymnasium's Space among them). Nothing a learner typed is imported or
+called.
 """
 
 from __future__ import annotations
@@ -22,8 +24,9 @@ from typing import Any
 _ROOTS = {"torch": "torch", "nn": "torch.nn", "optim": "torch.optim", "F": "torch.nn.functional",
           "np": "numpy", "numpy": "numpy", "math": "math", "typing": "typing"}
 # Where a method of an unknown receiver (`self.rng.choice`, `x.gather`) is looked up.
+# (gymnasium's Space: `action_space.sample(mask=None)` says sample's default out loud)
 _METHOD_OWNERS = (("numpy.random", "Generator"), ("torch", "Tensor"), ("torch.nn", "Module"),
-                  ("torch.optim", "Optimizer"))
+                  ("torch.optim", "Optimizer"), ("gymnasium.spaces", "Space"))
 _IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 

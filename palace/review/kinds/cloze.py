@@ -68,10 +68,15 @@ class Cloze(PromptKind):
                 context = {"source": "", "class_source": ""}
         source = context["source"]
         around, aliases = _around_and_aliases(source, context.get("class_source", ""), fragment)
+        arities: tuple[tuple[str, int], ...] = ()
+        if "*" in fragment:  # f(*batch): how many the package's f takes (code_starred.py)
+            from palace.review.code_starred import package_arities
+
+            arities = package_arities(str(prompt.code or "").split(":")[0].split(".")[0])
         return graders.grade_cloze(fragment, given, traps=tuple(getattr(prompt, "traps", ()) or ()),
                                    accept=tuple(getattr(prompt, "accept", ()) or ()),
                                    around=around, aliases=aliases, source=source,
-                                   rank=getattr(prompt, "rank", None) or None)
+                                   rank=getattr(prompt, "rank", None) or None, arities=arities)
 
     def anki_answer(self, prompt: Any, view: Any) -> str:
         return prompt.fragment

@@ -148,9 +148,10 @@ _SAME_ALONE = re.compile(r"^\W*(?:(?:they|the\s+two|both)\s*(?:'re|are)\s+)?(?:j
 class Words:
     positive: frozenset[str]  # asserted, negation words as the one token 'not'
     negated: frozenset[str]  # ruled out ('no squashing': squash)
-    # what a negation denies itself: the first two words it rules out, before a 'to' ('cannot
-    # scale to huge state spaces' denies the scaling, not that state spaces are huge)
-    denied: frozenset[str] = frozenset()
+    # what each negation denies itself: the first two words it rules out, in order, before a
+    # 'to' ('cannot scale to huge state spaces' denies the scaling, not that state spaces are
+    # huge; 'does not depend on the policy' the depending)
+    denied: tuple[tuple[str, ...], ...] = ()
 
     @property
     def all(self) -> frozenset[str]:
@@ -186,7 +187,7 @@ def words(text: str) -> Words:
     negated: set[str] = set()
     scope = 0
     ruled_out = 0  # words the current negation has ruled out so far
-    denied: set[str] = set()
+    denied: list[list[str]] = []
     heads = 0  # words of the current negation that it denies itself (`Words.denied`)
     for m in _TOKEN.finditer(text):
         if m.group("break"):
@@ -205,6 +206,7 @@ def words(text: str) -> Words:
             if word in _NEGATIONS:
                 positive.add("not")
                 scope, ruled_out, heads = _SCOPE_WORDS, 0, 2
+                denied.append([])
                 continue
             if word in ("to", "into", "onto", "such"):
                 heads = 0
@@ -214,6 +216,7 @@ def words(text: str) -> Words:
                 after = re.match(r"\s+([^\W\d]+)", text[m.end():])
                 if after and after.group(1) not in _STOP | _NEGATIONS | _SCOPE_ENDS:
                     scope, ruled_out, heads = _SCOPE_WORDS, 0, 2
+                    denied.append([])
                 continue
             if word in _SCOPE_ENDS and ruled_out:
                 scope = 0  # 'not random but greedy'; 'not because …' still negates what follows
@@ -225,15 +228,15 @@ def words(text: str) -> Words:
         for token in found:
             if scope > 0:
                 negated.add(token)
-                if heads > 0:
-                    denied.add(token)
+                if heads > 0 and denied:
+                    denied[-1].append(token)
                     heads -= 1
                 scope -= 1
                 ruled_out += 1
             else:
                 positive.add(token)
     return Words(frozenset(positive), frozenset(negated - positive),
-                 frozenset(denied - positive))
+                 tuple(tuple(t for t in heads if t not in positive) for heads in denied))
 
 
 _CLAUSE = re.compile(r"[;.]|,\s*(?:but|while|whereas|and)\b|\b(?:whereas|while)\b")
@@ -292,6 +295,11 @@ def _against(typed: str, option_text: str) -> tuple[frozenset[str], frozenset[st
 # never finds better moves', 'squashing them would …') denies nothing of what does happen
 _CONDITIONAL = re.compile(r"^\W*(?:without|if|unless|otherwise)\b|\b(?:would|could)\b",
                           re.IGNORECASE)
+# words that deny without a negation word ('its direction is missing', 'unsupported')
+_PRIVATIVE = re.compile(r"\b(?:miss(?:es|ing)?|lack\w*|absent|un(?:supported|able|available|"
+                        r"defined|known|used)|impossible|invalid|skip\w*|stop\w*|ignor\w*|"
+                        r"drop\w*|remov\w*|zero(?:e?s|ed|ing)?|free\s+of|instead|rather)\b",
+                        re.IGNORECASE)
 _FACT_CLAUSE = re.compile(r"[;,]|\.(?:\s|$)|\b(?:so|but|while|whereas)\b", re.IGNORECASE)
 
 
@@ -301,16 +309,19 @@ def contradicts(typed: str, option_text: str) -> bool:
     network' for '… drawn without calling the network', 'it changes everything' for 'it
     changes nothing'): whatever else it shares with the option, it says the opposite."""
     answer = words(typed)
-    if "not" in answer.positive or answer.negated:
+    if "not" in answer.positive or answer.negated or _PRIVATIVE.search(clean(typed)):
         return False  # an answer with a negation of its own is weighed by _best_by_words
     denied: set[str] = set()
+    # what the option denies of one thing and asserts of another ('the target y was earned
+    # by that action; the other actions have no target') is no denial of the word itself:
+    # the negation's next word is ('… in this transition')
+    asserted_anywhere = words(option_text).positive
     for clause in _FACT_CLAUSE.split(clean(option_text)):
         if clause and clause.strip() and not _CONDITIONAL.search(clause):
             said = words(clause)
-            denied |= said.denied | ({"noth"} if "noth" in said.positive else set())
-    # what the option denies of one thing and asserts of another ('the target y was earned
-    # by that action; the other actions have no target') is no denial of the word itself
-    denied -= words(option_text).positive - {"noth"}
+            for heads in said.denied:
+                denied |= set([t for t in heads if t not in asserted_anywhere][:1])
+            denied |= {"noth"} if "noth" in said.positive else set()
     asserted = (answer.positive - {"noth"}) | ({"noth"} if answer.positive & _SOMETHING else set())
     return bool(asserted & denied)
 

@@ -14,11 +14,16 @@ from palace.review.verdicts import Grade
 # number's own digits in order (its working; '84 — no, 48' states another number and is kept
 # whole, so it is wrong); "it's 84", 'the number 4', 'the number is 84': words before it.
 _NOTE_TAIL = re.compile(r"^(.*?\S)\s*\(([^()]*)\)\s*\.?$")
-_NOTE_AFTER = re.compile(r"^(.*?\S)\s*(?:[—–:;,]|\s-\s|--)\s*(.*)$")
+_NOTE_AFTER = re.compile(r"^(.*?\S)\s*(?:[—–:;,=→]|->|--|\s-\s|\.\s|"
+                         r"\s(?:because|since|as|so)\b)\s*(.*)$", re.IGNORECASE)
+# the working first, then the number: 'f=8, r=4 so 84', 'f is 8 and r is 4 → 84'
+_NOTE_BEFORE = re.compile(r"^(.*\S)\s*(?:\bso\b|→|->|=|:|,|\bgives\b|\bmakes\b|\bthat'?s\b)"
+                          r"\s*(\S[^=→:,]*?)\s*[.!]?$", re.IGNORECASE)
 _SAID_BEFORE = re.compile(r"^(?:(?:it\s*'?s|it\s+is|that\s*'?s|that\s+is|the\s+answer\s+is)"
                           r"\s+)?(?:the\s+)?(?:number|peg)\s*(?:is\s+|:\s*)?(?=\S)|"
                           r"^(?:it\s*'?s|it\s+is|that\s*'?s|that\s+is|the\s+answer\s+is)\s+",
                           re.IGNORECASE)
+_DIGIT_BY_DIGIT = re.compile(r"\d(?:\s*[,\-–—]\s*\d)+")  # '8, 4', '8-4': 84 digit by digit
 _DIGIT_NAMES = {"zero": "0", "one": "1", "two": "2", "three": "3", "four": "4", "five": "5",
                 "six": "6", "seven": "7", "eight": "8", "nine": "9"}
 
@@ -34,12 +39,17 @@ def _number_said(given: str) -> str:
     """The number part of a to_number answer: a note after it that decodes or restates it
     and 'it's' or 'the number' before it are not digits of the peg."""
     text = _SAID_BEFORE.sub("", clean(given).replace("’", "'").strip())
-    for pattern in (_NOTE_TAIL, _NOTE_AFTER):
+    if digit_words(text) or read_number(text) is not None or _DIGIT_BY_DIGIT.fullmatch(text):
+        return text  # 'zero, zero' and '0, 0' are 00 itself, no number and its note
+    for pattern, number_at in ((_NOTE_TAIL, 1), (_NOTE_AFTER, 1), (_NOTE_BEFORE, 2)):
         if (m := pattern.match(text)) is not None:
-            head, note = _SAID_BEFORE.sub("", m.group(1)), _digits_of(m.group(2))
+            head = _SAID_BEFORE.sub("", m.group(number_at))
+            note = _digits_of(m.group(3 - number_at))
+            value = read_number(head)
+            if not (head.isdigit() or value is not None or digit_words(head)):
+                continue  # the note's other side must be the number alone
             own = "".join(re.findall(r"\d", head)) or digit_words(head) or ""
-            if note in ("", own) or (read_number(head) is not None and note == str(
-                    read_number(head).value)):
+            if note in ("", own) or (value is not None and note == f"{value.value:g}"):
                 return head
     return text
 
@@ -70,6 +80,8 @@ def grade_peg(
         given = _number_said(given)
         typed = "".join(clean(given).split()).rstrip(".!%")  # '20 %' for the fill percentage
         typed = digit_words(clean(given)) or typed  # 'zero zero', 'double zero' for 00
+        if _DIGIT_BY_DIGIT.fullmatch(clean(given).strip()):
+            typed = "".join(re.findall(r"\d", given))  # '8, 4' and '8-4': its digits one by one
         if not typed:
             return Grade("wrong", number, "no answer")
         if typed == number:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ast
 import inspect
+import re
 
 import pytest
 
@@ -182,12 +183,25 @@ def test_a_peg_with_its_working_and_a_name_with_its_formula():
     assert not graders.grade_recall(answers, "the greedy action = argmax Q_online(s, a)").right
 
 
+def _segment(lines: list[bytes], node: ast.expr) -> str:
+    """`ast.get_source_segment(source, node)` from the source's lines split once (the stdlib
+    splits the whole source again on every call: seconds for a module's thousands of nodes)."""
+    first, last = node.lineno - 1, node.end_lineno - 1
+    if first == last:
+        return lines[first][node.col_offset:node.end_col_offset].decode()
+    return b"".join([lines[first][node.col_offset:], *lines[first + 1:last],
+                     lines[last][:node.end_col_offset]]).decode()
+
+
 def test_the_expressions_of_a_source_are_those_ast_finds():
     import dqn.replay
 
     source = inspect.getsource(dqn.replay)  # its docstrings hold s′: columns count bytes
     tree = ast.parse(source)
-    assert _expressions(source) == frozenset(
-        _squeeze(ast.get_source_segment(source, node) or "") for node in ast.walk(tree)
-        if isinstance(node, ast.expr))
+    lines = [line.encode() for line in re.findall(r"[^\r\n]*(?:\r\n|\r|\n)|[^\r\n]+$", source)]
+    nodes = [node for node in ast.walk(tree) if isinstance(node, ast.expr)]
+    some = nodes[::max(1, len(nodes) // 50)]  # the oracle itself, against the stdlib's
+    assert [_segment(lines, node) for node in some] == [
+        ast.get_source_segment(source, node) for node in some]
+    assert _expressions(source) == frozenset(_squeeze(_segment(lines, node)) for node in nodes)
     assert _expressions("def (") is None

@@ -12,8 +12,8 @@ from functools import cache
 from palace.review.answers import LONG_WORD, char_diff, clean, spelling_slip
 from palace.review.code_context import reads_differently, real_names
 from palace.review.code_match import canonical, canonical_pair, same_code
+from palace.review.code_package import starred_back
 from palace.review.code_rewrites import rewrite
-from palace.review.code_starred import starred_back
 from palace.review.verdicts import TRAP_NOTE, AskAgain, Grade
 
 
@@ -205,7 +205,7 @@ def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
 
     Raises AskAgain when the answer is the fragment on its own but reads differently in its
     place (`1.0 - done.float()` after `next_q *`): the brackets are asked for. `arities`:
-    the package's functions by their fixed positional parameter count (code_starred.py)."""
+    the package's functions by their fixed positional parameter count (code_package.py)."""
     text = _without_comments(clean(given))  # a comment is never part of the code's meaning
     if canonical(text) is None and (m := _PROSE_BEFORE_CODE.match(text)):
         text = text[m.end():]  # 'with replace=False': the code, said in a sentence

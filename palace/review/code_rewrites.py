@@ -34,7 +34,7 @@ Decided and left different: `nn.LazyLinear(512)` is not `nn.Linear(3136, 512)`. 
 the same layer after the first forward pass, but before it the lazy one has no weights (a
 state_dict cannot load into it, the optimizer cannot be built on it): a different module.
 `f(*batch)` is `f(batch[0], batch[1], batch[2])` only where the package's `f` takes three
-(code_starred.py, with the source's context); this pass alone does not know how long batch is.
+(code_package.py, with the source's context); this pass alone does not know how long batch is.
 `x.div_(y)` is not `x / y` nor `x.div(y)`: on a fresh tensor they give the same numbers, but
 a prompt may ask for the in-place call itself (plumb-line.underscore-tail.cloze-div); where
 `/` is as good, the prompt says so in its `accept`.

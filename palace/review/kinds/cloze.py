@@ -68,11 +68,16 @@ class Cloze(PromptKind):
                 context = {"source": "", "class_source": ""}
         source = context["source"]
         around, aliases = _around_and_aliases(source, context.get("class_source", ""), fragment)
-        arities: tuple[tuple[str, int], ...] = ()
-        if "*" in fragment:  # f(*batch): how many the package's f takes (code_starred.py)
-            from palace.review.code_starred import package_arities
+        package = str(prompt.code or "").split(":")[0].split(".")[0]
+        if package and "." in fragment:  # experience[2] for experience.reward (code_package.py)
+            from palace.review.code_package import field_aliases
 
-            arities = package_arities(str(prompt.code or "").split(":")[0].split(".")[0])
+            aliases = (*aliases, *field_aliases(source, package))
+        arities: tuple[tuple[str, int], ...] = ()
+        if "*" in fragment and package:  # f(*batch): how many the package's f takes
+            from palace.review.code_package import package_arities
+
+            arities = package_arities(package)
         return graders.grade_cloze(fragment, given, traps=tuple(getattr(prompt, "traps", ()) or ()),
                                    accept=tuple(getattr(prompt, "accept", ()) or ()),
                                    around=around, aliases=aliases, source=source,

@@ -1,4 +1,5 @@
-"""`f(*batch)` written out: `f(batch[0], batch[1], batch[2])`.
+"""What the fragment's own package says about a cloze answer: `f(*batch)` written out as
+`f(batch[0], batch[1], batch[2])`, a NamedTuple's field by its place.
 
 The two calls are the same exactly when `batch` has as many items as the call passes. The code
 does not say how long `batch` is, but the function it is passed to does: where every function
@@ -7,6 +8,11 @@ parameters (no defaults, no `*args`), a working `f(*batch)` passes that many, so
 written out with `batch[0]` … `batch[n - 1]`, in order, is the same call. Another count, an
 index out of order or another name stays different. The package is read as source text
 (`ast`), nothing in it is run, and nothing the learner typed is imported or called.
+
+The same package source says where a NamedTuple's fields are: in `def store(self, experience:
+Experience)`, with `class Experience(NamedTuple)` of the package listing state, action,
+reward, …, `experience[2]` is `experience.reward` (`field_aliases`; `experience[3]` is
+another field).
 """
 
 from __future__ import annotations
@@ -17,27 +23,75 @@ from functools import cache
 from pathlib import Path
 
 
+def _package_trees(package: str) -> list[ast.Module]:
+    try:
+        spec = importlib.util.find_spec(package)
+    except (ImportError, ValueError):
+        return []
+    if spec is None or not spec.submodule_search_locations:
+        return []
+    trees = []
+    for folder in spec.submodule_search_locations:
+        for path in sorted(Path(folder).rglob("*.py")):
+            try:
+                trees.append(ast.parse(path.read_text(encoding="utf-8")))
+            except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
+                continue
+    return trees
+
+
+@cache
+def package_namedtuples(package: str) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """(class name, its fields in order) for each `class X(NamedTuple)` of the package whose
+    name is defined once."""
+    found: dict[str, list[tuple[str, ...]]] = {}
+    for tree in _package_trees(package):
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ClassDef) and any(
+                    (isinstance(b, ast.Name) and b.id == "NamedTuple") or
+                    (isinstance(b, ast.Attribute) and b.attr == "NamedTuple") for b in node.bases):
+                fields = tuple(item.target.id for item in node.body
+                               if isinstance(item, ast.AnnAssign) and
+                               isinstance(item.target, ast.Name))
+                found.setdefault(node.name, []).append(fields)
+    return tuple((name, kinds[0]) for name, kinds in sorted(found.items()) if len(kinds) == 1)
+
+
+@cache
+def field_aliases(source: str, package: str) -> tuple[tuple[str, str], ...]:
+    """('experience.reward', 'experience[2]') for each field of each parameter of the source's
+    functions annotated with one of the package's NamedTuples (and not reassigned in it)."""
+    tuples = dict(package_namedtuples(package)) if package else {}
+    try:
+        tree = ast.parse(source) if tuples else None
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return ()
+    out: list[tuple[str, str]] = []
+    for function in ast.walk(tree) if tree is not None else ():
+        if not isinstance(function, ast.FunctionDef | ast.AsyncFunctionDef):
+            continue
+        stored = {n.id for n in ast.walk(function) if isinstance(n, ast.Name) and
+                  isinstance(n.ctx, ast.Store)}
+        for arg in (*function.args.posonlyargs, *function.args.args, *function.args.kwonlyargs):
+            note = arg.annotation
+            name = note.id if isinstance(note, ast.Name) else note.value if isinstance(
+                note, ast.Constant) and isinstance(note.value, str) else None
+            if name in tuples and arg.arg not in stored:
+                out.extend((f"{arg.arg}.{field}", f"{arg.arg}[{k}]")
+                           for k, field in enumerate(tuples[name]))
+    return tuple(out)
+
+
 @cache
 def package_arities(package: str) -> tuple[tuple[str, int], ...]:
     """(function name, positional parameter count) for each function or method name of the
     package's modules whose every definition takes the same fixed count (`self` and `cls`
     not counted)."""
-    try:
-        spec = importlib.util.find_spec(package)
-    except (ImportError, ValueError):
-        return ()
-    if spec is None or not spec.submodule_search_locations:
-        return ()
     counts: dict[str, set[int | None]] = {}
-    for folder in spec.submodule_search_locations:
-        for path in sorted(Path(folder).rglob("*.py")):
-            try:
-                tree = ast.parse(path.read_text(encoding="utf-8"))
-            except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
-                continue
-            for node in ast.walk(tree):
-                if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-                    counts.setdefault(node.name, set()).add(_fixed_count(node.args))
+    for tree in _package_trees(package):
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                counts.setdefault(node.name, set()).add(_fixed_count(node.args))
     return tuple(sorted((name, next(iter(found))) for name, found in counts.items()
                         if len(found) == 1 and None not in found))
 

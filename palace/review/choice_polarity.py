@@ -50,14 +50,17 @@ def _sides(text: str) -> tuple[set[str], frozenset[str]]:
 
 
 def _option_sides(option: str) -> dict[str, set[str]]:
-    """Per side, the words the option's clauses on that side use ('one' read as the first
-    clause's words)."""
+    """Per side, the words the option's clauses on that side use ('one' read as the thing the
+    first clause names)."""
     by_side: dict[str, set[str]] = {"still": set(), "move": set()}
     first: frozenset[str] = frozenset()
     for k, part in enumerate(p for p in _CLAUSE.split(option) if p and p.strip()):
         sides, rest = _sides(part)
         rest = set(rest) | (set(first) if k and re.search(r"\bone\b", part, re.I) else set())
-        first = first or frozenset(rest)
+        if not k:  # the thing the first clause names: its first word that is not a filler
+            head = next((w for w in re.findall(r"[^\W\d_]+", part)
+                         if words(w).positive - {"not"}), "")
+            first = words(head).positive - _STILL - _MOVE - {"not"} if head else frozenset()
         for side in sides:
             by_side[side] |= rest
     return by_side

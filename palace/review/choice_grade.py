@@ -106,7 +106,7 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
     opposite = Grade("wrong", shown, "that says the opposite of the right option")
 
     def said(index: int) -> Grade:  # in the learner's own words: they must not contradict it
-        if index == right_index and (choice_words.contradicts(clean(given), right_text) or
+        if index == right_index and (choice_polarity.denies(clean(given), right_text) or
                                      choice_polarity.contradicts(given, right_text)):
             return opposite
         return chosen(index)

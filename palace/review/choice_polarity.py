@@ -1,5 +1,14 @@
-"""An answer that says the opposite of an option that contrasts something moving with
-something still.
+"""An answer that says the opposite of the option whose words it uses: it is never that option.
+
+`denies`: an answer with no negation of its own that asserts what the option denies
+('someone labels the right action' for 'No one labels the right action; …', 'it calls the
+network' for '… drawn without calling the network', 'it changes everything' for 'it changes
+nothing'). What a negation denies is its first word (the next one where the option asserts
+that word elsewhere); a clause that says what happens under a condition ('without
+exploration …', '… would …') denies nothing; an answer that denies by a word of its own
+('missing', 'unsupported', 'skips') is weighed by choice_words instead.
+
+`contradicts`: an option that contrasts something moving with something still.
 
 'A target that moves with every update makes the agent chase its own tail; a frozen one gives
 stable labels' pairs each of its words with one side: the target that moves, the labels that
@@ -26,7 +35,7 @@ from __future__ import annotations
 import re
 
 from palace.review.answers import clean
-from palace.review.choice_words import words
+from palace.review.choice_words import _SOMETHING, words
 
 # Snowball stems (after choice_words' synonyms: 'steady' and 'stabilises' are 'stabl')
 _STILL = frozenset({"frozen", "freez", "fix", "stabl", "static", "constant", "unchang",
@@ -102,3 +111,38 @@ def agreed(typed: str, option: str) -> frozenset[str]:
                 found |= said.negated & (by_side[side] | ruled_out)
     option_words = words(option)
     return frozenset(found & option_words.positive)
+
+
+# a sentence that says what happens under a condition ('without exploration the agent …
+# never finds better moves', 'squashing them would …') denies nothing of what does happen
+_CONDITIONAL = re.compile(r"^\W*(?:without|if|unless|otherwise)\b|\b(?:would|could)\b",
+                          re.IGNORECASE)
+# words that deny without a negation word ('its direction is missing', 'unsupported')
+_PRIVATIVE = re.compile(r"\b(?:miss(?:es|ing)?|lack\w*|absent|un(?:supported|able|available|"
+                        r"defined|known|used)|impossible|invalid|skip\w*|stop\w*|ignor\w*|"
+                        r"drop\w*|remov\w*|zero(?:e?s|ed|ing)?|free\s+of|instead|rather)\b",
+                        re.IGNORECASE)
+_FACT_CLAUSE = re.compile(r"[;,]|\.(?:\s|$)|\b(?:so|but|while|whereas)\b", re.IGNORECASE)
+
+
+def denies(typed: str, option_text: str) -> bool:
+    """Whether an answer with no negation of its own asserts what the option denies
+    ('someone labels the right action' for 'No one labels the right action; …', 'it calls the
+    network' for '… drawn without calling the network', 'it changes everything' for 'it
+    changes nothing'): whatever else it shares with the option, it says the opposite."""
+    answer = words(typed)
+    if "not" in answer.positive or answer.negated or _PRIVATIVE.search(clean(typed)):
+        return False  # an answer with a negation of its own is weighed by _best_by_words
+    denied: set[str] = set()
+    # what the option denies of one thing and asserts of another ('the target y was earned
+    # by that action; the other actions have no target') is no denial of the word itself:
+    # the negation's next word is ('… in this transition')
+    asserted_anywhere = words(option_text).positive
+    for clause in _FACT_CLAUSE.split(clean(option_text)):
+        if clause and clause.strip() and not _CONDITIONAL.search(clause):
+            said = words(clause)
+            for heads in said.denied:
+                denied |= set([t for t in heads if t not in asserted_anywhere][:1])
+            denied |= {"noth"} if "noth" in said.positive else set()
+    asserted = (answer.positive - {"noth"}) | ({"noth"} if answer.positive & _SOMETHING else set())
+    return bool(asserted & denied)

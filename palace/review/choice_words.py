@@ -291,41 +291,6 @@ def _against(typed: str, option_text: str) -> tuple[frozenset[str], frozenset[st
     return frozenset(against), agreed
 
 
-# a sentence that says what happens under a condition ('without exploration the agent …
-# never finds better moves', 'squashing them would …') denies nothing of what does happen
-_CONDITIONAL = re.compile(r"^\W*(?:without|if|unless|otherwise)\b|\b(?:would|could)\b",
-                          re.IGNORECASE)
-# words that deny without a negation word ('its direction is missing', 'unsupported')
-_PRIVATIVE = re.compile(r"\b(?:miss(?:es|ing)?|lack\w*|absent|un(?:supported|able|available|"
-                        r"defined|known|used)|impossible|invalid|skip\w*|stop\w*|ignor\w*|"
-                        r"drop\w*|remov\w*|zero(?:e?s|ed|ing)?|free\s+of|instead|rather)\b",
-                        re.IGNORECASE)
-_FACT_CLAUSE = re.compile(r"[;,]|\.(?:\s|$)|\b(?:so|but|while|whereas)\b", re.IGNORECASE)
-
-
-def contradicts(typed: str, option_text: str) -> bool:
-    """Whether an answer with no negation of its own asserts what the option denies
-    ('someone labels the right action' for 'No one labels the right action; …', 'it calls the
-    network' for '… drawn without calling the network', 'it changes everything' for 'it
-    changes nothing'): whatever else it shares with the option, it says the opposite."""
-    answer = words(typed)
-    if "not" in answer.positive or answer.negated or _PRIVATIVE.search(clean(typed)):
-        return False  # an answer with a negation of its own is weighed by _best_by_words
-    denied: set[str] = set()
-    # what the option denies of one thing and asserts of another ('the target y was earned
-    # by that action; the other actions have no target') is no denial of the word itself:
-    # the negation's next word is ('… in this transition')
-    asserted_anywhere = words(option_text).positive
-    for clause in _FACT_CLAUSE.split(clean(option_text)):
-        if clause and clause.strip() and not _CONDITIONAL.search(clause):
-            said = words(clause)
-            for heads in said.denied:
-                denied |= set([t for t in heads if t not in asserted_anywhere][:1])
-            denied |= {"noth"} if "noth" in said.positive else set()
-    asserted = (answer.positive - {"noth"}) | ({"noth"} if answer.positive & _SOMETHING else set())
-    return bool(asserted & denied)
-
-
 def option_by_meaning(typed: str, options: Sequence[str]) -> int | None:
     """The index of the one option the answer's own words clearly name, else None."""
     best = _best_by_words(typed, options)

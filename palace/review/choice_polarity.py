@@ -7,6 +7,11 @@ nothing'). What a negation denies is its first word (the next one where the opti
 that word elsewhere); a clause that says what happens under a condition ('without
 exploration …', '… would …') denies nothing; an answer that denies by a word of its own
 ('missing', 'unsupported', 'skips') is weighed by choice_words instead.
+The veto is conservative: a restrictor ('only the taken action has a target y in this
+transition' for '…; the other actions have no target …') says of one thing what the option
+denies of the others, unless it restricts to the thing the option names in its denial ('only
+the other actions'); a verb that itself denies ('to cut the future term') rules out the words
+it governs.
 
 `contradicts`: an option that contrasts something moving with something still.
 
@@ -122,6 +127,18 @@ _PRIVATIVE = re.compile(r"\b(?:miss(?:es|ing)?|lack\w*|absent|un(?:supported|abl
                         r"defined|known|used)|impossible|invalid|skip\w*|stop\w*|ignor\w*|"
                         r"drop\w*|remov\w*|zero(?:e?s|ed|ing)?|free\s+of|instead|rather)\b",
                         re.IGNORECASE)
+# a verb that itself denies what follows it ('to cut the future term'): the words it governs,
+# its next few, are no assertion
+_CUT = re.compile(r"\b(?:cut|cuts|cutting|truncat\w*|mask\w*|prevent\w*|block\w*|exclud\w*|"
+                  r"discard\w*|omit\w*|eliminat\w*|suppress\w*|disabl\w*|kill\w*)"
+                  r"((?:\W+[^\W\d_]+){1,5})", re.IGNORECASE)
+_NEGATION = re.compile(r"\b(?:no|not|never|without|cannot|nothing|none|nobody|no\s+one)\b|n't\b",
+                       re.IGNORECASE)
+# a restrictor says of one thing what the option denies of the others ('only the taken action
+# has a target y in this transition' for '…; the other actions have no target …'): no denial,
+# unless what it restricts to is the thing the option denies it of ('only the other actions')
+_RESTRICTOR = re.compile(r"\b(?:only|just|solely|merely|except|exclusively)((?:\W+[^\W\d_]+){1,4})",
+                         re.IGNORECASE)
 _FACT_CLAUSE = re.compile(r"[;,]|\.(?:\s|$)|\b(?:so|but|while|whereas)\b", re.IGNORECASE)
 
 
@@ -134,6 +151,7 @@ def denies(typed: str, option_text: str) -> bool:
     if "not" in answer.positive or answer.negated or _PRIVATIVE.search(clean(typed)):
         return False  # an answer with a negation of its own is weighed by _best_by_words
     denied: set[str] = set()
+    subjects: set[str] = set()  # what the option denies something of, said nowhere else in it
     # what the option denies of one thing and asserts of another ('the target y was earned
     # by that action; the other actions have no target') is no denial of the word itself:
     # the negation's next word is ('… in this transition')
@@ -144,5 +162,14 @@ def denies(typed: str, option_text: str) -> bool:
             for heads in said.denied:
                 denied |= set([t for t in heads if t not in asserted_anywhere][:1])
             denied |= {"noth"} if "noth" in said.positive else set()
+            if said.denied and (before := _NEGATION.split(clause, maxsplit=1)[0]).strip():
+                others = words(clean(option_text).replace(clause, " ")).positive
+                subjects |= words(before).positive - others - {"not"}
+    text = clean(typed)
+    restricted = [words(m.group(1)).positive for m in _RESTRICTOR.finditer(text)]
+    if restricted and not any(stems & subjects for stems in restricted):
+        return False  # it says the option's denial the other way round, not its opposite
     asserted = (answer.positive - {"noth"}) | ({"noth"} if answer.positive & _SOMETHING else set())
+    for m in _CUT.finditer(text):  # 'to cut the future term': the future is denied, not added
+        asserted -= words(m.group(1)).positive
     return bool(asserted & denied)

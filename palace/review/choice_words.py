@@ -86,6 +86,8 @@ _SYNONYMS = {stem: group[0] for group in (
     ("gamma", "discount"),
     ("all", "everyth"),
     ("plot", "visualis", "visual", "display"),
+    ("one", "singl"),
+    ("accept", "take"),
 ) for stem in group}
 # Phrases of the same lexicon that are not one word each ('moving average' is no motion).
 _PHRASES = ((re.compile(r"\bmoving\s+average"), "running average"),
@@ -100,6 +102,9 @@ _PHRASES = ((re.compile(r"\bmoving\s+average"), "running average"),
             (re.compile(r"\b(?:no|not\s+any|nothing)\s+(?:real\s+)?differen\w*|"
                         r"\bnot\s+(?:any\s+)?different\b"), " nothing "),
             (re.compile(r"\bwhich\s+way\b"), " direction "),
+            # 'where the ball is heading' is where it is going
+            (re.compile(r"(?:\bis|\bare|\bwas|'s)\s+head(?:ing|ed)\b"), " is going "),
+            (re.compile(r"\bback[\s-]*prop\w*"), " loss flows back "),
             (re.compile(r"\b(?:de|un)correlat\w*"), " break correlation "),
             (re.compile(r"\b(?:run|running|ran|go|going|went)\s+(?:round\s+)?after\b"),
              " chase "),
@@ -269,6 +274,13 @@ def _against(typed: str, option_text: str) -> tuple[frozenset[str], frozenset[st
         # the same negation, its scope read wider in one of them ('one frame does not show
         # where the ball is going' and 'shows where the ball is, not where it is going')
         against -= answer.negated & option.positive
+    if answer.negated and option.negated:
+        # both deny, a word on either side of the negation: 'argmax can't run with gradients
+        # on' and 'cannot compute argmax while gradients are on' say the same thing
+        against -= answer.positive & option.negated
+    # a number is the quantity a claim is about, not the claim: 'not bounded to [0, 1]' and
+    # 'can be negative or above 1' disagree on no word
+    against = {t for t in against if not t.startswith("#")}
     if against & answer.negated:
         # 'a table can't generalise between similar screens' and 'a table cannot scale …;
         # a network generalises between similar states': what the answer denies of its

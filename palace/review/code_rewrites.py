@@ -7,12 +7,14 @@ each has a trap beside it that stays different (tests/answer_corpus/forms.toml):
 - `range(0, n)` is `range(n)` (`range(1, n)` stays itself);
 - `x.to(torch.float32)`, `x.to(dtype=torch.float)`, `x.type(torch.float32)` are `x.float()`
   (another dtype stays itself);
-- `x.max(d).values`, `x.max(dim=d)[0]`, `x.amax(d)` are `x.amax(dim=d)` (and min/amin); a
-  different dim, `argmax`, `.indices` or `[1]` stay themselves;
+- `x.max(d).values`, `x.max(dim=d)[0]`, `x.amax(d)` are `x.amax(dim=d)` (and min/amin), and so
+  are `torch.max(x, d).values` and `torch.max(x, dim=d)[0]`; a different dim, `argmax`,
+  `.indices` or `[1]` stay themselves;
 - `(~x).float()` is `1 - x.float()`: in this project's clozes `~` only ever negates a bool
   mask (`done`), where the two are the same numbers; `x.float()` without the `1 -` stays wrong;
   `torch.logical_not(x)` and `x.logical_not()` are `~x` (the same on a bool tensor);
 - `p.requires_grad = v` is `p.requires_grad_(v)`;
+- `x * (1.0 / c)` and `(1 / c) * x` are `x / c` for a number c (`x * (2 / c)` stays itself);
 - trailing full slices are left out (`x[-1, :, :]` and `x[-1, ...]` are `x[-1]`; `x[-1, 0]`
   and `x[:, -1]` stay themselves), and an index of full slices and one `None` is
   `unsqueeze` at that place (`x[:, None]` is `x.unsqueeze(1)`, `x[None, :]` `x.unsqueeze(0)`);
@@ -63,6 +65,13 @@ def _dtype(node: ast.AST) -> tuple | None:
     if not isinstance(node, ast.Name):
         return None
     return _identity(_resolve((node.id, *reversed(path))))
+
+
+def _number(node: ast.AST) -> float | None:
+    """The value of a literal int or float (not a bool), else None."""
+    if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+        return float(node.value)
+    return None
 
 
 def _method(node: ast.AST, *names: str) -> bool:
@@ -195,6 +204,10 @@ class _Rewrite(ast.NodeTransformer):
 
     def _reduced(self, node: ast.AST) -> ast.AST | None:
         """`x.max(d)` (a values-and-indices pair) whose values are taken: `x.amax(dim=d)`."""
+        if _method(node, "max", "min") and node.args and not isinstance(  # type: ignore[arg-type]
+                node.args[0], ast.Starred) and _dtype(node.func.value) == ("module", "torch"):  # type: ignore
+            # torch.max(x, dim=1) is x.max(dim=1): the function form of the same method
+            node = _call(node.args[0], node.func.attr, node.args[1:], node.keywords)  # type: ignore
         if _method(node, "max", "min") and (dim := _reduce_dim(node)) is not None:  # type: ignore[arg-type]
             name = "amax" if node.func.attr == "max" else "amin"  # type: ignore[attr-defined]
             return _call(node.func.value, name, [], [ast.keyword("dim", dim)])  # type: ignore
@@ -231,6 +244,11 @@ class _Rewrite(ast.NodeTransformer):
 
     def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
         self.generic_visit(node)
+        if isinstance(node.op, ast.Mult):  # x * (1.0 / 255.0) is x / 255.0: one division
+            for side, other in ((node.right, node.left), (node.left, node.right)):
+                if isinstance(side, ast.BinOp) and isinstance(side.op, ast.Div) and \
+                        _number(side.left) == 1 and _number(side.right) is not None:
+                    return ast.BinOp(other, ast.Div(), side.right)
         if isinstance(node.op, ast.Add) and isinstance(node.left, ast.Tuple) != isinstance(
                 node.right, ast.Tuple) and not any(isinstance(side, ast.Constant | ast.List)
                                                    for side in (node.left, node.right)):

@@ -37,6 +37,27 @@ def _spoken(text: str) -> str:
     return normalise_text(text)
 
 
+def _bare_names(typed: str, items: Sequence[str]) -> list[int] | None:
+    """'state action reward next-state done' for 'state (s)', 'action (a)', …, 'next state
+    (s′)', 'done': items named by their text without the bracket, one after another with
+    nothing between them; the words split into those names, the longest first ('next state'
+    before 'state'), with none left over, else None."""
+    bare = [normalise_text(re.sub(r"\([^)]*\)", " ", item)).split() for item in items]
+    if not all(bare):
+        return None
+    said = normalise_text(re.sub(r"(?<=[^\W\d_])[-_](?=[^\W\d_])", " ", typed)).split()
+    sequence: list[int] = []
+    at = 0
+    while at < len(said):
+        fits = [i for i, name in enumerate(bare) if said[at:at + len(name)] == name]
+        if not fits:
+            return None
+        best = max(fits, key=lambda i: len(bare[i]))
+        sequence.append(best)
+        at += len(bare[best])
+    return sequence if len(sequence) >= 2 else None
+
+
 def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
     names = [_spoken(item) for item in items]
     text = _spoken(typed)
@@ -54,6 +75,8 @@ def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
     if names and all(p >= 0 for p in positions) and len(set(positions)) == len(names):
         return sorted(range(len(names)), key=positions.__getitem__)
     separator = next((sep for sep in _ORDER_SEPARATORS if sep in typed), None)
+    if separator is None and (sequence := _bare_names(typed, items)) is not None:
+        return list(sequence)
     parts = typed.split(separator) if separator else [typed]
     sequence: list[int | None] = []
     for part in parts[: len(names) * 2]:

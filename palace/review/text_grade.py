@@ -24,6 +24,7 @@ from palace.review.answers import (
     spelling_slip,
 )
 from palace.review.numbers import Number, numbers_in, read_number
+from palace.review.shape_forms import mapped_tuple, shape_with_note
 from palace.review.text_forms import (
     answer_before_reason,
     asked_again_if_imprecise,
@@ -340,25 +341,6 @@ def _asks_percent(answers: Sequence[str], question: str) -> bool:
 
 
 
-_LEADING_SHAPE = re.compile(r"^\s*([\[(][\d\s,]+[\])])\s*[:,;-]?\s*(.*)$")
-_DIGITS = re.compile(r"(?<![\w.])\d+(?![\w.])")  # uint8's 8 is a name, not a figure
-
-
-def _shape_with_note(given: str, shape: tuple[int, ...]) -> tuple[int, ...] | None:
-    """'(6, 3): 6 states, 3 Q-values', '(4, 84, 84) uint8': a bracketed shape, then a note.
-    The note may name its sizes again (each one of the shape's) and a dtype; another shape, a
-    hedge ('or'), a size the shape lacks or a bracket in it and the answer is no shape."""
-    m = _LEADING_SHAPE.match(clean(given))
-    if m is None or (typed := parse_shape(m.group(1))) is None:
-        return None
-    note = m.group(2)
-    if re.search(r"[\[\]()]|\bor\b|\d\s*[x×*]\s*\d", note, re.IGNORECASE):
-        return None
-    if any(int(n) not in typed for n in _DIGITS.findall(note)):
-        return None
-    return typed
-
-
 _YES = {"yes", "true", "y", "1", "yep", "yeah", "correct", "it does", "they do"}
 _NO = {"no", "false", "n", "0", "nope", "it does not", "they do not", "not"}
 
@@ -372,8 +354,8 @@ def grade_predict(expected: Any, given: str, *, traps: Sequence[str] = (),
         shape = tuple(int(v) for v in expected)
         shown = format_value(shape)
         typed = parse_shape(given)
-        if typed is None:
-            typed = _shape_with_note(given, shape)
+        if typed is None:  # '(6, 3): 6 states', '6 values: torch.Size([6])', '0→0, 1→3, 2→2'
+            typed = shape_with_note(given) or mapped_tuple(given)
         if typed is None:
             return Grade("wrong", shown, "not a shape" if clean(given) else "no answer")
         if typed == shape:

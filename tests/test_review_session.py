@@ -202,3 +202,27 @@ def test_i_was_right_is_recorded_and_listed_by_palace_check_overrides(palace_hom
     assert "content/rooms/drawing-table.toml:" in out
     assert "drawing-table.bottomless-ledger.outputs: 'a trio of actions' marked right 1×" in out
     assert out.rstrip().endswith("1 overridden answer")
+
+
+@pytest.mark.slow  # a fresh interpreter, so that nothing heavy is imported yet
+def test_preparing_a_cloze_imports_what_grading_it_needs():
+    """A cloze is prepared in a worker and graded on the UI thread: the first grade must not
+    import torch (seconds of a frozen screen)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from palace.content import load_palace\n"
+            "from palace.review import graders\n"
+            "from palace.review.session import prepare\n"
+            "palace = load_palace()\n"
+            "prompt = next(p for p in palace.prompts() if p.kind == 'cloze')\n"
+            "view = prepare(palace, prompt)\n"
+            "before = set(sys.modules)\n"
+            "graders.grade(prompt, 'foo(bar)', **view.grade_context)\n"
+            "print(sorted(m for m in set(sys.modules) - before\n"
+            "             if m.split('.')[0] in ('torch', 'numpy', 'gymnasium')))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]", done.stdout[-500:]

@@ -30,6 +30,14 @@ _METHOD_OWNERS = (("numpy.random", "Generator"), ("torch", "Tensor"), ("torch.nn
 _IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 
+def warm() -> None:
+    """Import the fixed modules signatures are read from, before the first answer is graded:
+    torch takes seconds to import, and a cloze is graded on the review screen's UI thread,
+    while its prompt is prepared in a worker (kinds/cloze.py calls this there)."""
+    for name in sorted({*_ROOTS.values(), *(owner for owner, _ in _METHOD_OWNERS)}):
+        _module(name)
+
+
 def _module(name: str) -> Any:
     try:
         return importlib.import_module(name)  # fixed names only, never the learner's

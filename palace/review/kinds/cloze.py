@@ -50,6 +50,9 @@ class Cloze(PromptKind):
         return [fragment] if isinstance(fragment, str) else []
 
     def prepare(self, prompt: Any, view: Any) -> None:
+        from palace.review import code_signatures
+
+        code_signatures.warm()  # in the worker: the first grade then imports nothing heavy
         context = grade_context(prompt)
         view.grade_context.update(context)  # the source shown is the source graded
         view.lines = context["source"].replace(prompt.fragment, BLANK, 1).splitlines()

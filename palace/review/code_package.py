@@ -23,13 +23,14 @@ from functools import cache
 from pathlib import Path
 
 
-def _package_trees(package: str) -> list[ast.Module]:
+@cache  # both tables below are read from the same parse (read only: nobody edits the trees)
+def _package_trees(package: str) -> tuple[ast.Module, ...]:
     try:
         spec = importlib.util.find_spec(package)
     except (ImportError, ValueError):
-        return []
+        return ()
     if spec is None or not spec.submodule_search_locations:
-        return []
+        return ()
     trees = []
     for folder in spec.submodule_search_locations:
         for path in sorted(Path(folder).rglob("*.py")):
@@ -37,7 +38,7 @@ def _package_trees(package: str) -> list[ast.Module]:
                 trees.append(ast.parse(path.read_text(encoding="utf-8")))
             except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
                 continue
-    return trees
+    return tuple(trees)
 
 
 @cache

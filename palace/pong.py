@@ -152,7 +152,12 @@ class PongSession:
 
     # ---- game flow ----
     def reset(self) -> None:
-        frame, _ = self.env.reset(seed=self.seed)
+        # A plain reset, never a seeded one: a seeded reset reloads the ROM (~0.3 CPU-s, at
+        # every start and restart), and PongNoFrameskip-v4 has no sticky actions and a fixed
+        # frame skip, so the emulator draws no random numbers: a seeded reset plays exactly the
+        # frames a plain one does, whatever the seed (tests/test_pong_session.py pins it). The
+        # seed drives the random policy and the no-op starts (`self._rng`).
+        frame, _ = self.env.reset()
         if self.mode == "watch" and self._noop_max:
             # The no-op start of AtariPreprocessing, which the agent was trained and evaluated with.
             for _ in range(int(self._rng.integers(1, self._noop_max + 1))):

@@ -149,6 +149,35 @@ def test_a_game_ends_with_game_over_and_restart_clears_it():
     game.close()
 
 
+def test_a_game_plays_the_frames_of_a_seeded_reset_and_a_restart_replays_them():
+    # PongSession resets the emulator without its seed (a seeded reset reloads the ROM): the
+    # frames must still be exactly those of gymnasium's seeded reset, game after game.
+    import gymnasium as gym
+
+    game = PongSession(seed=4, record=False, draw_fps=60)  # one emulator frame per tick
+    reference = gym.make("PongNoFrameskip-v4")
+    try:
+        games = []
+        for _ in range(2):
+            frames, actions, now = [game.frame], [], 0.0
+            for k in range(240):  # the ball is served, our paddle goes up then down
+                game.hold.press((UP, DOWN)[k // 40 % 2], now)
+                game.tick(now)
+                frames.append(game.frame)
+                actions.append(game.last_action)
+                now += 1 / 60
+            games.append(frames)
+            game.reset()
+        assert game.frame_number == 0 and set(actions) == {UP, DOWN}
+        expected = [reference.reset(seed=4)[0]] + [reference.step(a)[0] for a in actions]
+        assert all(np.array_equal(a, b) for a, b in zip(games[0], expected, strict=True))
+        assert all(np.array_equal(a, b) for a, b in zip(games[1], games[0], strict=True))
+        assert not np.array_equal(games[0][0], games[0][-1])  # the game moved on
+    finally:
+        game.close()
+        reference.close()
+
+
 def test_your_play_is_stored_as_experience(session, tmp_path):
     session.reset()
     play(session, UP, 30)

@@ -66,18 +66,17 @@ def seed_config() -> Any:
 def pong_env() -> gymnasium.Env:
     """The shared raw Pong emulator (no wrapper), created on first use. Use it under `one_torch_thread()`.
 
-    Every user resets it before playing. Seeded once: a seeded reset reloads the ROM (~0.2 s).
-    PongNoFrameskip-v4 has no sticky actions, so every later plain reset() replays exactly the
-    same game, whatever seed the last seeded reset used.
+    Every user resets it before playing. Not seeded here: a seeded reset reloads the ROM
+    (~0.3 CPU-s), and PongNoFrameskip-v4 has no sticky actions, so the emulator draws no random
+    numbers: a plain reset() plays exactly the game a seeded one does, whatever the seed
+    (tests/test_pong_session.py and tests/test_demos_lab.py pin it).
     """
     import gymnasium
 
     from dqn.envs import register_ale
 
     register_ale()  # also silences ALE's banner, which would scribble over the TUI
-    env = gymnasium.make(ENV_ID)
-    env.reset(seed=0)
-    return env
+    return gymnasium.make(ENV_ID)
 
 
 def wrapper(skip: int = 4, interpolation_mode: str = "nearest") -> Any:

@@ -5,12 +5,15 @@ from __future__ import annotations
 import csv
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from palace.runlog import FIELDS, plot_metrics
 
 
 def test_epsilon_is_plotted_raw_and_the_others_with_their_moving_average(tmp_path, monkeypatch):
+    # Imported here, not at the top: matplotlib costs ~1.4 CPU-s to import, which every pytest
+    # worker would pay while collecting, not only the one that runs this test.
+    from matplotlib.figure import Figure
+
     n = 60
     epsilon = [max(0.1, 0.995 * 0.9 ** k) for k in range(n)]
     path = tmp_path / "metrics.csv"

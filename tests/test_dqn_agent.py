@@ -29,16 +29,28 @@ def cartpole(**overrides):
     return config, env, agent, buffer
 
 
+def pong_config():
+    return get_preset("seed").with_overrides({"buffer_size": "64", "batch_size": "8"})
+
+
+@pytest.fixture(scope="module")
+def pong_env():
+    # One emulator for the module (building one loads the ROM, ~0.3 CPU-s): every test that
+    # plays resets it first with a seed (its own, or the fresh agent's first reset), so no
+    # game carries over from another test.
+    env = make_env(pong_config())
+    yield env
+    env.close()
+
+
 @pytest.fixture
-def pong():
+def pong(pong_env):
     # A fresh agent per test: a module-wide one was trained by one test and then seen, no
     # longer a frozen copy of its twin, by another (the order decided the verdict).
-    config = get_preset("seed").with_overrides({"buffer_size": "64", "batch_size": "8"})
+    config = pong_config()
     set_config_seed(config.seed)
-    env = make_env(config)
-    agent = AgentDQN.from_env(config, env, device="cpu")
-    yield config, env, agent
-    env.close()
+    agent = AgentDQN.from_env(config, pong_env, device="cpu")
+    return config, pong_env, agent
 
 
 def params_equal(a, b):

@@ -30,13 +30,24 @@ SMALL = {"buffer_size": "200", "batch_size": "8", "learning_starts": "16", "trai
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
-def build(**overrides):
+def build(env=None, **overrides):
+    """A small nature-preset agent, its env (`env` if given, else a new one) and its buffer."""
     config = get_preset("nature").with_overrides({**SMALL, **overrides})
     set_config_seed(config.seed)
-    env = make_env(config)
+    env = make_env(config) if env is None else env
     agent = AgentDQN.from_env(config, env, device="cpu")
     buffer = build_replay_buffer(config, env.observation_space.shape, "cpu", agent.map_env2model)
     return agent, env, buffer
+
+
+@pytest.fixture(scope="module")
+def nature_env():
+    """One env for the module's fast tests (building one loads the ROM, ~0.3 CPU-s): every agent
+    built on it makes its own seeded first reset (seed + episodes), so no game carries over.
+    The overrides these tests pass change no env setting."""
+    env = make_env(get_preset("nature").with_overrides(SMALL))
+    yield env
+    env.close()
 
 
 def weights(network: torch.nn.Module) -> list[torch.Tensor]:
@@ -47,18 +58,15 @@ def same(a: list[torch.Tensor], b: list[torch.Tensor]) -> bool:
     return all(torch.equal(x, y) for x, y in zip(a, b, strict=True))
 
 
-def test_the_nature_preset_overlaps_and_the_others_do_not():
+def test_the_nature_preset_overlaps_and_the_others_do_not(nature_env):
     assert get_preset("nature").overlap and get_preset("nature").torch_threads == 1
     assert not get_preset("seed").overlap and not get_preset("cartpole").overlap
-    agent, env, _ = build()
+    agent, _, _ = build(nature_env)
     assert agent.q_actor is not agent.q_online and not any(p.requires_grad for p in agent.q_actor.parameters())
     assert same(weights(agent.q_actor), weights(agent.q_online))
-    env.close()
     assert isinstance(agent.learner, OverlappedLearner) and agent.q_actor is agent.learner.q_actor
-    env.close()
-    agent, env, _ = build(overlap="false")
+    agent, _, _ = build(nature_env, overlap="false")
     assert isinstance(agent.learner, SameThreadLearner) and agent.q_actor is agent.q_online
-    env.close()
 
 
 @pytest.mark.parametrize("overlap", [True, False])
@@ -80,9 +88,9 @@ def test_the_short_switch_interval_lasts_while_overlapped_training_runs(overlap)
     env.close()
 
 
-def test_a_target_sync_during_an_update_waits_for_it():
+def test_a_target_sync_during_an_update_waits_for_it(nature_env):
     """q_target never copies half-updated weights: the sync is applied once the update is done."""
-    agent, env, _ = build(overlap="true")
+    agent, _, _ = build(nature_env, overlap="true")
     learner = agent.learner
     release = threading.Event()
     target_before = weights(agent.q_target)
@@ -104,7 +112,6 @@ def test_a_target_sync_during_an_update_waits_for_it():
     assert not same(weights(agent.q_target), target_before)
     assert learner.thread.take_loss() == 0.5
     agent.close()
-    env.close()
 
 
 @pytest.mark.parametrize("tau,interval", [("1.0", "12"), ("0.5", "1")])
@@ -138,9 +145,9 @@ def test_with_random_actions_overlap_gives_bit_for_bit_the_one_thread_updates(ta
     assert all(torch.equal(opt_a[k]["exp_avg"], opt_b[k]["exp_avg"]) for k in opt_a)
 
 
-def test_the_acting_copy_is_exactly_one_update_behind():
+def test_the_acting_copy_is_exactly_one_update_behind(nature_env):
     """Greedy play: between two training steps the actions come from the weights of one update ago."""
-    agent, env, buffer = build(epsilon_start="0", epsilon_min="0")
+    agent, env, buffer = build(nature_env, epsilon_start="0", epsilon_min="0")
     online_after: dict[int, list[torch.Tensor]] = {}  # training step -> weights after its update
     checked = 0
     previous_training_step = None
@@ -157,7 +164,6 @@ def test_the_acting_copy_is_exactly_one_update_behind():
                 checked += 1
             previous_training_step = event.step
     assert checked == 10
-    env.close()
 
 
 @pytest.mark.slow  # two real runs, ~3 CPU-s (the one-update-behind test stays fast)
@@ -204,8 +210,8 @@ def test_state_dict_waits_for_the_update_and_keeps_the_acting_copy():
     twin_env.close()
 
 
-def test_an_error_in_the_learner_thread_reaches_the_training_loop():
-    agent, env, buffer = build()
+def test_an_error_in_the_learner_thread_reaches_the_training_loop(nature_env):
+    agent, env, buffer = build(nature_env)
 
     def broken(*_args):
         raise FloatingPointError("loss is nan")
@@ -214,7 +220,6 @@ def test_an_error_in_the_learner_thread_reaches_the_training_loop():
     with pytest.raises(FloatingPointError, match="loss is nan"):
         for _ in agent.train(env, buffer, steps=40):
             pass
-    env.close()
 
 
 @pytest.mark.slow  # three Nature-CNN runs on Pong, ~3-4 CPU-s (test_dqn_agent's CartPole decay check stays fast)

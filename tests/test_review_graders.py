@@ -214,7 +214,9 @@ def test_numbers_as_people_write_them():
     # exact counts are exact; a tolerance is stated on the prompt, for rounded values only
     assert not recall(["1685667"], "1,685,500").right and not recall(["100800"], "100,790").right
     assert recall(["90.4 %"], "90 %", tolerance=0.005).right
-    assert not recall(["90.4 %"], "90 %").right
+    with pytest.raises(graders.AskAgain, match="one decimal"):  # no tolerance: made precise
+        recall(["90.4 %"], "90 %")
+    assert not recall(["90.4 %"], "91 %").right
     assert not recall(["-1"], "1").right and not recall(["-21"], "21").right
     assert not recall(["32"], "not 32").right and not recall(["64"], "64 or 65").right
 

@@ -79,7 +79,11 @@ def _stem(word: str) -> str:
 
 
 # A few words people use for the same idea here, by stem: each is read as the last.
-_SAME_STEM = {"visualis": "plot", "visualiz": "plot", "display": "plot", "averag": "mean"}
+# Showing frames is plotting them; estimating, evaluating, calculating, making or producing
+# a target is computing it (what a network's output is used for: 'making the targets y').
+_SAME_STEM = {"visualis": "plot", "visualiz": "plot", "display": "plot", "show": "plot",
+              "averag": "mean", "estimat": "comput", "evaluat": "comput", "calculat": "comput",
+              "mak": "comput", "produc": "comput"}
 _SAME_PHRASE = ((re.compile(r"\b(?:run|runs|running|ran|go|goes|going|went)\s+after\b"),
                  "chasing"),
                 (re.compile(r"\b(?:de|un)correlat\w*"), "break correlation"))
@@ -118,9 +122,12 @@ def spelling_slip(given: str, expected: str) -> bool:
             return False  # a digit or a symbol differs: a different value, not a typo
         if min(len(a), len(b)) < 4 or similarity(a, b) < 0.75:
             return False  # a different (short) word
+        if min(len(a), len(b)) < SHORT_WORD and not _one_edit(a, b):
+            return False  # two letters of a short word: 'median' is no slip of 'mean'
     return True
 
 
+SHORT_WORD = 6  # letters: a slip in a word shorter than this is one edit, not two
 LONG_WORD = 7  # letters: a one-letter typo in a word this long is still that word
 
 

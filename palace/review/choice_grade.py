@@ -94,15 +94,6 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
         return chosen(starts[whole[0]])  # 'after update k' ends a phrase of one, not 'k − 1'
     if len(starts) > 1:
         raise AskAgain(f"'{typed[:30]}' starts {len(starts)} options: type more, or {letters}")
-    slips = [i for i, text in enumerate(texts) if spelling_slip(typed_text, text)]
-    if len(slips) == 1:
-        if slips[0] == right_index and one_letter_typo(typed_text, texts[right_index]):
-            return Grade("right", shown, f"spelled {texts[right_index]}", 1.0,
-                         char_diff(typed_text, texts[right_index]))
-        if slips[0] == right_index:
-            return Grade("close", shown, "a spelling slip", 0.5,
-                         char_diff(typed_text, texts[right_index]))
-        return chosen(slips[0])
     opposite = Grade("wrong", shown, "that says the opposite of the right option")
 
     def said(index: int) -> Grade:  # in the learner's own words: they must not contradict it
@@ -110,6 +101,19 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
                                      choice_polarity.contradicts(given, right_text)):
             return opposite
         return chosen(index)
+
+    slips = [i for i, text in enumerate(texts) if spelling_slip(typed_text, text)]
+    if len(slips) == 1:
+        if slips[0] == right_index and one_letter_typo(typed_text, texts[right_index]):
+            return Grade("right", shown, f"spelled {texts[right_index]}", 1.0,
+                         char_diff(typed_text, texts[right_index]))
+        if slips[0] == right_index:  # 'subtracting a bool tensor' for 'subtraction with a …':
+            if _option_by_words(typed, options) == right_index and not choice_words.crossed(
+                    clean(given), right_text) and said(right_index).right:
+                return said(right_index)  # the option in other words, not misspelled
+            return Grade("close", shown, "a spelling slip", 0.5,
+                         char_diff(typed_text, texts[right_index]))
+        return chosen(slips[0])
 
     if (index := option_by_key(typed, accept, len(options))) is not None:
         return said(index)  # a phrase the prompt's `accept` gives for one option

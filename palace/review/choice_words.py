@@ -88,6 +88,7 @@ _SYNONYMS = {stem: group[0] for group in (
     ("plot", "visualis", "visual", "display"),
     ("one", "singl"),
     ("accept", "take"),
+    ("same", "ident"),
 ) for stem in group}
 # Phrases of the same lexicon that are not one word each ('moving average' is no motion).
 _PHRASES = ((re.compile(r"\bmoving\s+average"), "running average"),
@@ -113,6 +114,9 @@ _PHRASES = ((re.compile(r"\bmoving\s+average"), "running average"),
             (re.compile(r"\b(?:cut|cuts|cutting)\s+off\b|\bzero(?:e?s|ed|ing)?\s+out\b|"
                         r"\b(?:avoid|prevent)\w*|\blest\b"), " no "),
             (re.compile(r"\bo\s*\(\s*n\s*\)"), " linear time "),
+            (re.compile(r"\bquadrupl\w*"), " multiply 4 "),  # 'quadruple it': by 4
+            # a convolution without strides steps one pixel: stride 1 (the card's own words)
+            (re.compile(r"\b(?:no|without)\s+strid(?:es?|ing)\b|\bunstrided\b"), " stride 1 "),
             (re.compile(r"\b(?:g|gradients?)\s*(?:²|\^\s*2|\*\*\s*2)"), " squared gradient "))
 _GREEK = {"ε": " epsilon ", "γ": " gamma ", "θ": " theta ", "δ": " delta ", "α": " alpha "}
 _CONTRACTIONS = ((re.compile(r"\bcan't\b|\bcannot\b"), "can not"),

@@ -11,6 +11,7 @@ from functools import cache
 
 from palace.review.answers import LONG_WORD, char_diff, clean, spelling_slip
 from palace.review.code_context import reads_differently, real_names
+from palace.review.code_index import without_int_casts
 from palace.review.code_match import canonical, canonical_pair, same_code
 from palace.review.code_package import starred_back
 from palace.review.code_rewrites import rewrite
@@ -194,7 +195,8 @@ def _without_comments(text: str) -> str:
 def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
                 accept: Sequence[str] = (), around: Sequence[str] = (),
                 aliases: Sequence[tuple[str, str]] = (), rank: int | None = None,
-                source: str = "", arities: tuple[tuple[str, int], ...] = ()) -> Grade:
+                source: str = "", arities: tuple[tuple[str, int], ...] = (),
+                ints: frozenset[str] = frozenset()) -> Grade:
     """The hidden fragment of the live source (or one of the prompt's `accept` writings),
     compared as code where both parse (palace/review/code_match.py: keyword or positional
     arguments, commuted operands, torch.float for torch.float32, a module prefix left out,
@@ -205,12 +207,15 @@ def grade_cloze(fragment: str, given: str, *, traps: Sequence[str] = (),
 
     Raises AskAgain when the answer is the fragment on its own but reads differently in its
     place (`1.0 - done.float()` after `next_q *`): the brackets are asked for. `arities`:
-    the package's functions by their fixed positional parameter count (code_package.py)."""
+    the package's functions by their fixed positional parameter count (code_package.py);
+    `ints`: the names the source holds an int in (`x[int(n)]` is `x[n]`, code_index.py)."""
     text = _without_comments(clean(given))  # a comment is never part of the code's meaning
     if canonical(text) is None and (m := _PROSE_BEFORE_CODE.match(text)):
         text = text[m.end():]  # 'with replace=False': the code, said in a sentence
     if arities and (back := starred_back(text, fragment, arities)) is not None:
         text = back  # f(batch[0], batch[1], batch[2]) for f(*batch), f taking three
+    if (plain := without_int_casts(text, ints)) is not None:
+        text = plain  # MODEL_ACTIONS[int(index)] where index is an int
     typed = _code(text)
     expected = _code(fragment)
     if not typed:

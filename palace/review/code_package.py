@@ -166,3 +166,16 @@ def starred_back(typed: str, fragment: str, arities: tuple[tuple[str, int], ...]
                 changed = True
                 break
     return ast.unparse(typed_tree) if changed else None
+
+
+@cache
+def package_int_functions(package: str) -> frozenset[str]:
+    """The names of the package's functions whose every definition is annotated `-> int`
+    (`_as_int`): what a call of one of them returns is an int."""
+    returns: dict[str, set[bool]] = {}
+    for tree in _package_trees(package):
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                returns.setdefault(node.name, set()).add(
+                    isinstance(node.returns, ast.Name) and node.returns.id == "int")
+    return frozenset(name for name, found in returns.items() if found == {True})

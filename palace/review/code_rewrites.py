@@ -26,6 +26,7 @@ each has a trap beside it that stays different (tests/answer_corpus/forms.toml):
   `torch.nn.functional.relu(x)`, for each function of torch.nn.functional that takes its input
   and at most `inplace` (relu, sigmoid, tanh, selu, …; not elu with its alpha, not softmax
   with its dim);
+- `x[len(x) - k]` is `x[-k]` (code_index.py: `x[len(x)]`, another sequence's len stay);
 - `x.__getitem__(i)` is `x[i]`, `getattr(x, 'a')` is `x.a` and the statement
   `setattr(x, 'a', v)` is `x.a = v` (a string that is no identifier, a third argument of
   getattr, or another attribute stays different);
@@ -52,6 +53,7 @@ import copy
 import inspect
 from functools import cache
 
+from palace.review.code_index import from_end
 from palace.review.code_signatures import _identity, _resolve
 
 _FLOAT32 = ("dtype", "torch.float32")
@@ -226,6 +228,11 @@ class _Rewrite(ast.NodeTransformer):
 
     def visit_Subscript(self, node: ast.Subscript) -> ast.AST:
         self.generic_visit(node)
+        first = node.slice.elts[0] if isinstance(node.slice, ast.Tuple) and node.slice.elts \
+            else node.slice
+        if (end := from_end(node.value, first)) is not None:  # x[len(x) - 1] is x[-1]
+            node.slice = ast.Tuple([end, *node.slice.elts[1:]], ast.Load()) \
+                if isinstance(node.slice, ast.Tuple) else end
         if isinstance(node.ctx, ast.Load) and isinstance(node.slice, ast.Tuple):
             items = list(node.slice.elts)
             while len(items) > 1 and (_full(items[-1]) or _ellipsis(items[-1])):

@@ -188,6 +188,23 @@ def arithmetic(text: str) -> float | None:
     return value if math.isfinite(value) else None
 
 
+_CALL = re.compile(r"^\s*(max|min|abs)\s*\(([^()]*)\)\s*$", re.IGNORECASE)
+_CALLS = {"max": max, "min": min, "abs": lambda *v: abs(v[0]) if len(v) == 1 else None}
+
+
+def call_value(text: str) -> float | None:
+    """'max(0, −0.7)' is 0, 'min(1, 3)' 1, 'abs(-2)' 2: the working of a ReLU or a clip, a
+    call of max, min or abs on plain numbers; None for anything else."""
+    m = _CALL.match(text.replace("−", "-"))
+    if m is None:
+        return None
+    args = [read_number(arg) for arg in m.group(2).split(",")]
+    if not args or any(arg is None or arg.percent for arg in args):
+        return None
+    value = _CALLS[m.group(1).lower()](*(arg.value for arg in args))  # type: ignore[union-attr]
+    return None if value is None else float(value)
+
+
 def _bare(s: str) -> float | None:
     """One number without words around it (no percent, no units)."""
     s = s.strip()
@@ -234,9 +251,22 @@ def digit_words(text: str) -> str | None:
     return "".join(digits) if repeat == 1 else None
 
 
+# 'three Q-values, one per action', '3, one for each action': the count, then a clause that
+# shares it out (its 'one' is no second figure).
+_DISTRIBUTIVE = re.compile(r"\s*[,;:(]?\s*\b(?:one|1)\s+(?:[a-z-]+\s+)?(?:per|for\s+each|"
+                           r"for\s+every|each)\b[^,;()]*\)?\s*$", re.IGNORECASE)
+
+
+def without_distributive(text: str) -> str:
+    """`text` without a closing 'one per …' clause, when something is left before it."""
+    stripped = _DISTRIBUTIVE.sub("", text)
+    return stripped if stripped.strip() and stripped != text else text
+
+
 def read_number(text: str) -> Number | None:
     """The number in what a learner typed, or None when it is not one number."""
     s = text.replace("−", "-").replace("_", "").replace("’", "'").strip()
+    s = without_distributive(s)
     if not s or len(s) > MAX_NUMBER_CHARS:
         return None
     s = s.rstrip(".!").strip()
@@ -271,6 +301,7 @@ _NEGATION = re.compile(r"\b(?:not|no|never|isn't|aren't|without|except|rather th
 
 
 _IDENTIFIER = re.compile(r"\b[A-Za-z_]+\d+\w*")
+_ORDINAL = re.compile(r"(?<=\d)(?:st|nd|rd|th)\b")  # '65th' is 65 in 'every 65th episode'
 _REPEATS = re.compile(r"\b(?:\d+|one|two|three|four|five|six|seven|eight|nine|ten|twice|once)"
                       r"\s+times\b|\b(?:twice|once)\b", re.IGNORECASE)
 
@@ -280,6 +311,7 @@ def numbers_in(text: str) -> list[float] | None:
     bytes' → [7056, 28224]); None when the phrase negates or holds no number."""
     if len(text) > MAX_NUMBER_CHARS * 2 or _NEGATION.search(text):
         return None
+    text = _ORDINAL.sub("", without_distributive(text))  # 'every 65th episode'
     text = _IDENTIFIER.sub(" ", text)  # 'as uint8', 'as float32': a name, not a figure
     if (fewer := _REPEATS.sub(" ", text)) != text and (
             _NUMBER_TOKEN.search(fewer) or re.search(r"\b(?:single|one)\b", fewer, re.I)):
@@ -287,10 +319,14 @@ def numbers_in(text: str) -> list[float] | None:
     tokens = _NUMBER_TOKEN.findall(text)
     rest = _NUMBER_TOKEN.sub(" ", text)
     if not tokens and not re.search(r"\d", text):  # 'by one update', 'a single frame'
-        words = [w for w in re.findall(r"[a-z]+", text.lower())
+        all_words = re.findall(r"[a-z]+", text.lower())
+        words = [(i, w) for i, w in enumerate(all_words)
                  if w in _UNITS or w in ("single", "none")]
-        return [float(_UNITS.get(words[0], 0 if words[0] == "none" else 1))] \
-            if len(words) == 1 else None
+        if len(words) != 1:
+            return None
+        i, word = words[0]
+        sign = _SIGN_WORDS.get(all_words[i - 1], 1) if i else 1  # 'a reward of minus one'
+        return [sign * float(_UNITS.get(word, 0 if word == "none" else 1))]
     if not tokens or re.search(r"\d", rest):
         return None
     values = []

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from itertools import permutations
 
 from palace.review.answers import clean, key_words, normalise_text, similarity
 from palace.review.verdicts import Grade
@@ -19,11 +20,20 @@ def _name_score(part: str, name: str) -> float:
     (compared by their stems: 'observe' names 'The agent observes the current state'), each
     whole or as the start of one of the item's words."""
     words = key_words(part).split() or part.split()  # 'a' is a filler word, and an item
-    name_words = set(key_words(name).split()) | set(name.split())
-    # a word may be the start of the item's ('gray' for 'Grayscale', 'norm' for 'normalise')
-    cover = sum(1 for w in words if w in name_words or len(w) >= 3 and any(
-        n.startswith(w) for n in name_words)) / len(words) if words else 0.0
-    return max(similarity(part, name), cover * 0.95)
+    name_keys = key_words(name).split()
+    # 'zero_grad' and 'loss.backward' name their parts ('zero', 'backward') too
+    name_words = set(name_keys) | set(name.split()) | set(re.split(r"[_.\s]+", name)) - {""}
+
+    def named(w: str) -> bool:  # the start of the item's word ('gray' for 'Grayscale'), or
+        return w in name_words or len(w) >= 3 and any(n.startswith(w) for n in name_words) \
+            or len(w) >= 5 and any(len(n) >= 4 and w.startswith(n) for n in name_words)
+        # the item's word is the start of it ('gradients' for 'zero_grad')
+
+    cover = sum(1 for w in words if named(w)) / len(words) if words else 0.0
+    score = max(similarity(part, name), cover * 0.95)
+    if words and name_keys and words[0] == name_keys[0] and cover >= 0.5:
+        score = max(score, 0.96)  # 'store the transition' is 'store writes …', not 'fill stores …'
+    return score
 
 
 # a symbol said by its name ('equals sign' for the "=" of an item), on both sides
@@ -64,6 +74,8 @@ def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
     # 'BCHW' or 'B C H W': each item by its first letter, where those letters are distinct.
     initials = [name[:1] for name in names]
     compact = text.replace(" ", "")
+    if "n" not in initials and "b" in initials and "batch" in names[initials.index("b")]:
+        compact = compact.replace("n", "b")  # NCHW: PyTorch's docs write the batch as N
     if len(names) > 1 and len(set(initials)) == len(names) and len(compact) == len(names) and \
             compact.isalpha() and all(len(w) == 1 for w in text.split()) or (
             " " not in text and len(text) == len(names) and len(set(initials)) == len(names)
@@ -79,15 +91,61 @@ def _items_by_name(typed: str, items: Sequence[str]) -> list[int | None]:
         return list(sequence)
     parts = typed.split(separator) if separator else [typed]
     sequence: list[int | None] = []
+    table: list[list[float]] = []
     for part in parts[: len(names) * 2]:
-        part_text = _spoken(part)
+        part_text = _spoken(_STEP_WORD.sub("", part))  # ', then gather': the item is 'gather'
         if not part_text or not names:
             continue
         scores = [_name_score(part_text, name) for name in names]
         # a tie goes to the item the part starts: 'store' is 'store writes …', not 'fill stores …'
         best = max(range(len(names)), key=lambda i: (scores[i], names[i].startswith(part_text)))
         sequence.append(best if scores[best] >= 0.6 else None)
-    return sequence
+        table.append(scores)
+    return _by_elimination(_left_by_words(sequence, table, len(names)), len(names))
+
+
+def _left_by_words(sequence: list[int | None], table: list[list[float]],
+                   n: int) -> list[int | None]:
+    """'see state -> pick action -> env step -> reward + new state': parts that name no item
+    clearly (`table[k]`: part k's score for each item), as many as the items no other part
+    names, each put on one of those items by the one best matching of them all (every pair
+    sharing a word at least, the best clearly better than the next: else they stay unnamed).
+    A part that names an item clearly keeps it, so a wrong order stays wrong."""
+    named = [item for item in sequence if item is not None]
+    unnamed = [k for k, item in enumerate(sequence) if item is None]
+    if len(sequence) != n or len(set(named)) != len(named) or not 2 <= len(unnamed) <= 7:
+        return sequence
+    left = sorted(set(range(n)) - set(named))
+    totals = sorted(((sum(table[k][i] for k, i in zip(unnamed, order, strict=True)), order)
+                     for order in permutations(left)), reverse=True)
+    best, order = totals[0]
+    if totals[1][0] > best - _CLEARLY or any(
+            table[k][i] < _SHARES_A_WORD for k, i in zip(unnamed, order, strict=True)):
+        return sequence
+    placed = dict(zip(unnamed, order, strict=True))
+    return [placed.get(k, item) for k, item in enumerate(sequence)]
+
+
+_CLEARLY = 0.05  # how much better the best matching of the unnamed parts must be
+_SHARES_A_WORD = 0.3  # a part's score for an item it shares a word with, at least
+
+
+# Words that only say a step comes next, before an item's name in a list of steps
+# ('first', 'next' and 'last' only with a comma or colon after them: 'next state' is an item)
+_STEP_WORD = re.compile(r"^\s*(?:(?:(?:and\s+)?then|firstly|finally|lastly|after\s+that|"
+                        r"afterwards)\b|(?:first|next|last)\s*[,:])[\s,:]*", re.IGNORECASE)
+
+
+def _by_elimination(sequence: list[int | None], n: int) -> list[int | None]:
+    """'forward pass, unsqueeze the actions, gather, squeeze': every part but one names an
+    item, each a different one, so the part left over ('forward pass', the step in other
+    words) is the item left over. The order is what is graded: the items are on screen, and
+    the parts placed by name keep their places (a wrong order stays wrong)."""
+    named = [item for item in sequence if item is not None]
+    if len(sequence) != n or len(named) != n - 1 or len(set(named)) != n - 1 or n < 3:
+        return sequence
+    (left,) = set(range(n)) - set(named)
+    return [left if item is None else item for item in sequence]
 
 
 def _items_by_number(typed: str, n: int, shown_order: Sequence[int]) -> list[int | None] | None:

@@ -159,6 +159,37 @@ def rounded_hedge(given: str, answers: Sequence[str]) -> bool:
     return False
 
 
+def coarser_figure(given: str, answers: Sequence[str], percent: bool = False) -> str | None:
+    """Why to ask again when a bare figure is an answer rounded to fewer significant figures
+    than the prompt states it ('19' for 18.9, '80 %' for 79 %), else None. Only a measured
+    value or a share: a decimal of 1 or more with two figures typed at least, or a percentage
+    (`percent`: the prompt asks for one). An exact count rounded ('20' for 21 points, '130' for
+    128) is a different count, a setting below 1 rounded another setting ('0.99' for ε's
+    0.995, '0.0003' for 0.00025), and a hedged figure is rounded_hedge's."""
+    text = clean(given)
+    typed, figures = read_number(text), _FIGURE.findall(text)
+    if typed is None or len(figures) != 1 or _HEDGE.search(f" {text}"):
+        return None
+    digits, figure = _significant(figures[0]), float(figures[0].replace(",", ""))
+    for answer in answers:
+        expected, there = read_number(clean(answer)), _FIGURE.findall(clean(answer))
+        if expected is None or expected.value == 0 or len(there) != 1 or \
+                _significant(there[0]) <= digits:
+            continue
+        shown = float(there[0].replace(",", ""))
+        if expected.percent and (typed.percent or percent):
+            why = "give the whole percent" if shown.is_integer() else "give it to one decimal"
+        elif "." in there[0] and abs(shown) >= 1 and digits >= 2 and not typed.percent:
+            places = len(there[0].partition(".")[2])
+            why = "give it to one decimal" if places == 1 else f"give it to {places} decimals"
+        else:
+            continue
+        if math.isclose(float(f"{shown:.{digits}g}"), figure, rel_tol=1e-9) and \
+                (typed.value < 0) == (expected.value < 0):
+            return f"that is the figure rounded: {why}"
+    return None
+
+
 def _rounded(value: float, places: int) -> float:
     """Rounded as a person rounds the figure they see: 0.605 to 2 places is 0.61 (half up, on
     its shortest decimal form; round() gives 0.6, the float being 0.6049999…)."""

@@ -28,11 +28,19 @@ from palace.review.shape_forms import mapped_tuple, shape_with_note
 from palace.review.text_forms import (
     answer_before_reason,
     asked_again_if_imprecise,
+    coarser_figure,
     rounded_hedge,
     same_compound,
     without_spread,
 )
 from palace.review.verdicts import TRAP_NOTE, AskAgain, Grade
+from palace.review.worked_forms import (
+    NAMED_FORMULA,
+    PAREN_TAIL,
+    equation_value,
+    worked_each,
+    working_disagrees,
+)
 
 _ARTICLE = re.compile(r"^(?:the|a|an)\s+")
 
@@ -64,7 +72,7 @@ def _numbers_match(given: str, answer: str, tolerance: float,
         wanted = numbers_in(clean(answer))
         if wanted is None or len(wanted) < 2:
             return None
-        got = numbers_in(clean(given))
+        got = worked_each(given, len(wanted)) or numbers_in(clean(given))
         if got is None:
             return None if not re.search(r"\d", given) else False
         return len(got) == len(wanted) and all(_same(g, w, tolerance)
@@ -139,46 +147,6 @@ def _split_negated(given: str) -> tuple[str, list[str]] | None:
     positive = re.sub(r"^\s*(?:but|and)\b|\b(?:but|and)\s*$", " ", positive.strip(" ,;.:-"),
                       flags=re.IGNORECASE)
     return positive.strip(" ,;.:-()"), negated
-
-
-_PAREN_TAIL = re.compile(r"^(.*\S)\s*\(([^()]*)\)\s*\.?$")
-
-
-_PERCENT_OF = re.compile(r"^(.+?)\s*(?:%|percent)\s+of\s+(.+)$", re.IGNORECASE)
-_LABEL_SIDE = re.compile(r"^[^\W\d][\w′'.\s]{0,24}$")  # 'lr', 'γ', 'batch size', 'ε'
-# '10 × lr', 'lr * 10', '√(0.01 g²)': a computation over names, the working before its result
-_FORMULA_SIDE = re.compile(r"^(?=[^=]*[^\W\d_])(?=[^=]*[×x·*/+^√-])[\w′'.\s()×·*/+^√²-]{1,40}$|"
-                           r"^\d+(?:\.\d+)?\s*[^\W\d_][\w′']{0,12}$")  # '10lr': 10 times lr
-
-
-def _side_value(side: str) -> float | None:
-    if (m := _PERCENT_OF.match(side)) is not None:  # '20% of 200' is 40
-        part, whole = read_number(m.group(1)), read_number(m.group(2))
-        return None if part is None or whole is None else part.value * whole.value / 100
-    number = read_number(side)
-    return None if number is None else number.value
-
-
-def _equation_value(given: str) -> str | None:
-    """'210*160 = 33600', '0.99^10 ≈ 0.904', '20% of 200 = 40', 'lr = 2.5e-4': the last
-    number when every side that holds a number agrees; a side that is only a name (no digit)
-    labels the number. None when a side is neither, or two numbers disagree."""
-    sides = [side.strip() for side in re.split(r"≈|~=|=", given)]  # '0.99^10 ≈ 0.904' too
-    if len(sides) < 2 or not all(sides):
-        return None
-    values = []
-    for side in sides:
-        value = _side_value(side)
-        if value is None and not (_LABEL_SIDE.match(side) or side is not sides[-1] and
-                                  _FORMULA_SIDE.match(side)):
-            return None
-        values.append(value)
-    if values[-1] is None:
-        return None
-    last = values[-1]
-    if all(v is None or abs(v - last) <= 0.006 * abs(last) + 1e-12 for v in values):
-        return sides[-1]
-    return None
 
 
 def _text_grade(given: str, accepted: Sequence[str], shown: str, *,
@@ -271,18 +239,15 @@ def _alternate_parts(given: str, traps: Sequence[str] = ()) -> list[str]:
         if part:
             parts.append(part)  # '18.9 ± 1.3'; 'a mean, as nn.MSELoss does by default'
     # 'y = r (no bootstrap)' restates; '0.99 (or 0.995)' hedges between two answers
-    if (m := _PAREN_TAIL.match(given)) and not re.match(r"\s*(?:(?:or|nor)\b|no\s*[,;:])",
-                                                         m.group(2), re.IGNORECASE):
+    if (m := PAREN_TAIL.match(given)) and not re.match(r"\s*(?:(?:or|nor)\b|no\s*[,;:])",
+                                                         m.group(2), re.IGNORECASE) and \
+            not working_disagrees(m.group(1), m.group(2)):
         parts.append(m.group(1))
-    if (value := _equation_value(given)) is not None:
+    if (value := equation_value(given)) is not None:
         parts.append(value)
-    if (m := _NAMED_FORMULA.match(given)) is not None:
+    if (m := NAMED_FORMULA.match(given)) is not None:
         parts.append(m.group(1))  # 'the targets y = r + γ max Q(s′, a′)': named, then written out
     return parts
-
-
-# A name in words, then its formula: the words are the answer, the formula restates them.
-_NAMED_FORMULA = re.compile(r"^([^=\d]*[^\W\d_]{3}[^=\d]*?)\s*=(?!=)\s*(?=.*[^\W\d_])(\S.*)$")
 
 
 # 'the reward r, no future term': the answer, then what it lacks
@@ -327,8 +292,11 @@ def grade_recall(answers: Sequence[str], given: str, *, traps: Sequence[str] = (
     shown = answers[0] if answers else ""
     if _labels_swapped(given, question):
         return Grade("wrong", shown, "the figures go in the question's order")
+    percent = _asks_percent(answers, question)
     grade = _text_grade(_of_the_question(given, question), answers, shown, traps=traps,
-                        tolerance=tolerance, bare_percent=_asks_percent(answers, question))
+                        tolerance=tolerance, bare_percent=percent)
+    if grade.detail == "a different number" and (why := coarser_figure(given, answers, percent)):
+        raise AskAgain(why)  # '19' for 18.9, '80 %' for 79 %
     values = [n.value for a in answers if (n := read_number(clean(a))) is not None]
     return asked_again_if_imprecise(grade, given, values, question)
 

@@ -81,10 +81,16 @@ class Cloze(PromptKind):
             from palace.review.code_package import package_arities
 
             arities = package_arities(package)
+        ints: frozenset[str] = frozenset()
+        if "[" in fragment:  # x[int(n)] for x[n] where n is an int (code_index.py)
+            from palace.review.code_index import int_names
+
+            ints = int_names(source, package)
         return graders.grade_cloze(fragment, given, traps=tuple(getattr(prompt, "traps", ()) or ()),
                                    accept=tuple(getattr(prompt, "accept", ()) or ()),
                                    around=around, aliases=aliases, source=source,
-                                   rank=getattr(prompt, "rank", None) or None, arities=arities)
+                                   rank=getattr(prompt, "rank", None) or None, arities=arities,
+                                   ints=ints)
 
     def anki_answer(self, prompt: Any, view: Any) -> str:
         return prompt.fragment

@@ -184,3 +184,14 @@ def test_the_batch_axis_may_be_written_n_as_in_nchw():
     # where an item starts with N, N is that item, not the batch
     assert graders.grade_order(["N (noise)", "B (batch)"], "NB").right
     assert not graders.grade_order(["N (noise)", "B (batch)"], "BN").right
+
+
+def test_a_power_of_a_discount_is_worked_out_however_many_steps_it_has():
+    from palace.review.numbers import arithmetic
+
+    assert abs(arithmetic("0.99^100") - 0.99 ** 100) < 1e-12
+    assert abs(arithmetic("0.995 × 0.9995^1000") - 0.995 * 0.9995 ** 1000) < 1e-12
+    assert arithmetic("9^9^9") is None and arithmetic("10^400") is None  # overflows: no value
+    assert graders.grade_predict(0.366, "0.99^100 = 0.366").right
+    assert not graders.grade_predict(0.366, "0.99^10 = 0.366").right  # the working disagrees
+    assert graders.grade_predict(2.5, "|e| - 0.5 = 2.5").right

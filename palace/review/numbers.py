@@ -146,8 +146,11 @@ def _plain(s: str) -> float | None:
 
 
 def _power(base: float, exponent: float) -> float:
-    if abs(exponent) > 64 or abs(base) > 1e6:
-        raise ValueError("too large a power")  # '9^9^9' must not freeze the screen
+    # Every operand is a float (_evaluate), so a power is one float operation that overflows
+    # rather than freezes ('9^9^9'); the bounds only keep the figures of a sane size:
+    # '0.99^100', '0.9995^1000' are the palace's own discounts and decays.
+    if abs(exponent) > 10_000 or abs(base) > 1e6:
+        raise ValueError("too large a power")
     return base ** exponent
 
 

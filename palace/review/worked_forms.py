@@ -36,8 +36,9 @@ def agrees(worked: float, stated: float) -> bool:
 
 _PERCENT_OF = re.compile(r"^(.+?)\s*(?:%|percent)\s+of\s+(.+)$", re.IGNORECASE)
 _LABEL_SIDE = re.compile(r"^[^\W\d][\w′'.\s]{0,24}$")  # 'lr', 'γ', 'batch size', 'ε'
-# '10 × lr', 'lr * 10', '√(0.01 g²)': a computation over names, the working before its result
-_FORMULA_SIDE = re.compile(r"^(?=[^=]*[^\W\d_])(?=[^=]*[×x·*/+^√-])[\w′'.\s()×·*/+^√²-]{1,40}$|"
+# '10 × lr', 'lr * 10', '√(0.01 g²)', '|e| - 0.5': a computation over names, the working before
+# its result
+_FORMULA_SIDE = re.compile(r"^(?=[^=]*[^\W\d_])(?=[^=]*[×x·*/+^√-])[\w′'.\s()|×·*/+^√²-]{1,40}$|"
                            r"^\d+(?:\.\d+)?\s*[^\W\d_][\w′']{0,12}$")  # '10lr': 10 times lr
 
 

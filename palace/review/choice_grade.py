@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 
-from palace.review import choice_polarity, choice_words
+from palace.review import choice_polarity, choice_ranges, choice_words
 from palace.review.answers import (
     char_diff,
     clean,
@@ -98,7 +98,8 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
 
     def said(index: int) -> Grade:  # in the learner's own words: they must not contradict it
         if index == right_index and (choice_polarity.denies(clean(given), right_text) or
-                                     choice_polarity.contradicts(given, right_text)):
+                                     choice_polarity.contradicts(given, right_text) or
+                                     choice_ranges.contradicts(given, right_text)):
             return opposite
         return chosen(index)
 
@@ -124,6 +125,8 @@ def grade_choice(options: Sequence[str], answer: str, given: str,
         return said(index)  # the learner's own words for one option (choice_words.py)
     if choice_words.swapped_option(clean(given), options) is not None:
         return swapped
+    if choice_ranges.contradicts(given, right_text):
+        return opposite  # 'never negative and never above 1' names no option, and bounds
     raise AskAgain(f"that names no option: type {letters} or the start of an option")
 
 
@@ -173,18 +176,24 @@ def option_by_key(typed: str, accept: Sequence[str], n: int) -> int | None:
     return named.pop() if len(named) == 1 else None
 
 
+_FUNCTION = frozenset({"at", "every", "each", "after", "before", "when", "while", "per", "all"})
+
+
 def _option_by_words(typed: str, options: Sequence[str]) -> int | None:
     """The one option a learner's own shortening of it names ('nobody labels the right
     action, only a delayed reward'): at least 3/4 of the typed key words (two or more) are
     that option's, a quarter more than of any other option's; a negation the option does
     not have never names it."""
-    words = set(key_words(typed).split())
+    # function words ('at', 'every', 'after') say which option only with content words: 'at
+    # the end of every episode' shares 'at every … episode' with 'Every 65 episodes, at the
+    # target sync', and its one content word of its own, 'end', with the right option
+    words = set(key_words(typed).split()) - _FUNCTION
     if len(words) < 2:
         return None
     negations = len(_NEGATION.findall(normalise_text(typed)))
     scores = []
     for option in options:
-        own = set(key_words(option).split())
+        own = set(key_words(option).split()) - _FUNCTION
         fair = negations <= len(_NEGATION.findall(normalise_text(option))) and not (
             choice_words.words(typed).negated & choice_words.words(option).positive)
         scores.append(sum(word in own for word in words) / len(words) if fair else 0.0)
@@ -193,6 +202,7 @@ def _option_by_words(typed: str, options: Sequence[str]) -> int | None:
     if scores[best] >= 0.75 and scores[best] - rest >= 0.25:
         return best
     # a short option said with one word more ('the done flag' for 'done'), inside no other
-    inside = [i for i, option in enumerate(options) if (own := set(key_words(option).split()))
+    inside = [i for i, option in enumerate(options) if (own := set(key_words(option).split())
+                                                        - _FUNCTION)
               and own <= words and len(words - own) <= 1 and scores[i] > 0]
     return inside[0] if len(inside) == 1 else None

@@ -2,18 +2,7 @@
 
 from __future__ import annotations
 
-import gc
-
 import pytest
-
-
-def pytest_collection_finish(session):
-    """Freeze what collecting imported (torch, Textual, gymnasium, the palace: a heap that lives
-    until the process ends) out of the garbage collector's sight. Every full collection scanned
-    it again: the automatic ones while the tests run and the five that pytest's unraisable-
-    exception check makes at the end of each process (~1.3 CPU-s per pytest process). What a
-    test creates is still collected, and that check still sees it."""
-    gc.freeze()
 
 
 def pytest_collection_modifyitems(items):

@@ -2,7 +2,20 @@
 
 from __future__ import annotations
 
+import sys
+
 import pytest
+
+
+def pytest_configure(config):
+    """Keep compiled modules between runs even where PYTHONDONTWRITEBYTECODE is set.
+
+    That variable (this machine's shell sets it) stops Python writing `__pycache__` and stops
+    pytest keeping its assertion-rewritten test modules, so every run compiled the palace, the
+    engine and every test file again: 23 of the fast loop's 92 CPU-s under load. `__pycache__`
+    is git-ignored; a read-only tree is fine too (a cache that cannot be written is skipped).
+    """
+    sys.dont_write_bytecode = False
 
 
 def pytest_collection_modifyitems(items):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -331,7 +332,12 @@ class _Checker:
                 self.add(shown, at("traps"), f"{where}: trap {trap!r} is also a right answer")
 
     def import_engines(self) -> None:
-        """Import torch and gymnasium once, so their start-up is not timed as a slow predict."""
+        """Start torch and gymnasium once, so their start-up is not timed as a slow predict.
+
+        torch imports its compiler (`torch._dynamo`, about 4 CPU-s here) the first time any
+        optimizer is built, so one throwaway optimizer is built here too; otherwise the first
+        predict that trains was reported slow for that import.
+        """
         if not getattr(self, "_engines_imported", False):
             self._engines_imported = True
             for name in ("torch", "gymnasium"):
@@ -339,6 +345,9 @@ class _Checker:
                     importlib.import_module(name)
                 except ImportError:
                     pass
+            torch = sys.modules.get("torch")
+            if torch is not None:
+                torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.0)
 
     # ------------------------------------------------------------ major.toml
 

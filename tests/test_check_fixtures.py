@@ -100,3 +100,17 @@ def test_slow_predict_functions_are_noted_not_failed(monkeypatch, capsys) -> Non
     assert report.ok and {ref for ref, _ in report.slow} == {"fixture_code:answer"}
     assert main(["check", "--content", str(GOOD)]) == 0
     assert "note: predict fixture_code:answer took" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # a fresh Python process: torch's first optimizer is only first there
+def test_the_engines_start_before_predicts_are_timed_first_optimizer_included() -> None:
+    """torch imports its compiler (seconds of CPU) when the first optimizer is built; `palace
+    check` pays that before it times a predict, so no training predict is noted slow for it."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from pathlib import Path; from palace.check import _Checker\n"
+            "_Checker(Path('.'), []).import_engines()\n"
+            "print('torch._dynamo' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True"]
